@@ -53,6 +53,7 @@ import sys
 import tempfile
 import time
 import tracemalloc
+import types
 import warnings
 from pathlib import Path
 
@@ -66,7 +67,8 @@ from ._numba_cache import package_cache
 from .integrate import rk
 from .io import atomic_path, write_json
 from .physics import parameters as P
-from .physics.dynamics import events as _disk_events, motion as _motion
+from .physics import switching
+from .physics.dynamics import events as _disk_events, friction_switch, holding_ratio, motion as _motion
 from .scene import Scene, scene_from_dict
 from .simulation import (STEPS_PER_CHUNK, budget_checks, default_sample_rate, initial_state, integrate_disk,
                          sample_signals, simulate, tolerance_scales)
@@ -89,11 +91,18 @@ BENCH_SCENES = {
         "disk": PAPER_DISK, "g": 9.81, "dissipation": {"d": [30, 3, 0], "beta": 100},
         "initial": _PSEUDOSTEADY_START, "t_end": 8.0, "friction": {"sign": "smooth", "width": 0.1},
     },
+    "pseudosteady_exact": {
+        "disk": PAPER_DISK, "g": 9.81, "dissipation": {"d": [30, 3, 0], "beta": 100},
+        "initial": _PSEUDOSTEADY_START, "t_end": 16.0, "friction": {"sign": "exact"},
+    },
 }
 
-OURS = "ours"
+#: The project's integrator as the scene asks (``solver.method``, default ``auto``), and the
+#: same loop held to DOP853 (what the automatic switch to Rodas5P buys).
+OURS, OURS_EXPLICIT = "ours", "ours_dop853"
+PROJECT_METHODS = {OURS: None, OURS_EXPLICIT: "dop853"}
 SCIPY_METHODS = ("RK45", "DOP853", "Radau", "LSODA")
-METHODS = (OURS,) + SCIPY_METHODS
+METHODS = tuple(PROJECT_METHODS) + SCIPY_METHODS
 ERROR_SIGNALS = ("theta", "phidot", "w1", "Fz")
 TARGETS = (1e-4, 1e-6, 1e-8)
 
@@ -116,6 +125,7 @@ _HALF_DECADES = [10.0 ** (-k / 2) for k in range(6, 25)]  # 1e-3, 3.2e-4, ..., 1
 #: Tolerance grids of the full run (chosen to keep it within ~15 min on 2 cores).
 FULL_TOLERANCES = {
     OURS: _HALF_DECADES,
+    OURS_EXPLICIT: _DECADES,
     "RK45": [10.0 ** -k for k in range(3, 11)],     # 1e-3 .. 1e-10 (5th order: slow when tight)
     "DOP853": _DECADES,
     "Radau": [10.0 ** -k for k in range(3, 11)],    # 1e-3 .. 1e-10 (1e-10: ~18 s on the paper's scene)
@@ -204,8 +214,10 @@ OURS_MIN_TOTAL_S = 0.25
 OURS_MAX_RUNS = 25
 
 
-def run_ours(scene, rtol, *, repeats=5):
+def run_ours(scene, rtol, *, repeats=5, method=None):
     """Run the project's integrator at least ``repeats`` times; return ``(row, signals)``.
+
+    ``method`` overrides the scene's ``solver.method`` (None keeps it).
 
     Runs shorter than :data:`OURS_MIN_TOTAL_S` in total are repeated further (up to
     :data:`OURS_MAX_RUNS`), because a 5 ms run's median of 5 is at the mercy of the machine.
@@ -213,6 +225,8 @@ def run_ours(scene, rtol, *, repeats=5):
     ``rhs_evals``, ``steps``, ``rejected_steps``, ``runs``, ``t_stop_s``, ``stop_reason``.
     """
     scene = with_rtol(scene, rtol)
+    if method is not None:
+        scene = dataclasses.replace(scene, solver=dataclasses.replace(scene.solver, method=method))
     times, traj = [], None
     while len(times) < max(1, repeats) or (sum(times) < OURS_MIN_TOTAL_S and len(times) < OURS_MAX_RUNS):
         traj = simulate(scene)
@@ -221,14 +235,23 @@ def run_ours(scene, rtol, *, repeats=5):
         "tolerance": float(rtol), "seconds": statistics.median(times), "seconds_min": min(times),
         "seconds_all": times,
         "rhs_evals": traj.stats["rhs_evaluations"], "steps": traj.stats["steps"],
-        "rejected_steps": traj.stats["rejected_steps"], "runs": len(times),
+        "rejected_steps": traj.stats["rejected_steps"], "implicit_steps": traj.stats["implicit_steps"],
+        "method_switches": traj.stats["method_switches"], "runs": len(times),
         "t_stop_s": traj.t_stop, "stop_reason": traj.stop_reason,
     }
+    if scene.friction.sign == "exact":
+        row["segments"] = 1 + sum(traj.stats["friction_segments"].values())
     return row, traj.signals
 
 
 class ScipyProblem:
-    """The scene's problem in ``solve_ivp`` terms, driven by the compiled ``physics.rhs``."""
+    """The scene's problem in ``solve_ivp`` terms, driven by the compiled ``physics.rhs``.
+
+    With the exact friction law the run is a chain of ``solve_ivp`` calls, one per segment of
+    constant friction signs, joined by the project's own switching rules
+    (:mod:`pipeline.physics.switching`), exactly as :func:`pipeline.simulation.simulate`
+    chains its compiled calls; the switch events of the active terms are terminal events.
+    """
 
     def __init__(self, scene):
         self.scene = scene
@@ -239,7 +262,9 @@ class ScipyProblem:
         n = int(math.floor(scene.t_end * self.fs + 1e-9)) + 1
         self.t_eval = np.arange(n) * (1.0 / self.fs)  # the project's sample times k * dt
         self.calls = self.event_calls = 0
-        rhs, p = physics.rhs, self.p
+        self.segments = 0
+        rhs, p = physics.rhs, self.p.copy()  # p: this run's parameters (switching changes its signs)
+        self.p_run = p
 
         def f(t, y):
             self.calls += 1
@@ -253,9 +278,21 @@ class ScipyProblem:
             self.event_calls += 1
             return y[P.THETA] - theta_min
 
+        def switch_event(term):
+            def event(t, y):
+                self.event_calls += 1
+                hold = holding_ratio(y, p) if term == 0 and p[P.STICK1] == 1.0 else 0.0
+                return friction_switch(y, p, term, hold)
+            event.terminal = True
+            event.direction = -1.0
+            return event
+
         theta_event.terminal = True
         theta_event.direction = -1.0
         self.f, self.event = f, theta_event
+        exact = scene.friction.sign == "exact"
+        self.switch_terms = [i for i in range(3) if exact and scene.dissipation.d[i] > 0.0]
+        self.events = [theta_event] + [switch_event(i) for i in self.switch_terms]
 
     def warm_up(self):
         """Compile or load ``physics.rhs`` for contiguous and strided states (Radau's
@@ -265,24 +302,47 @@ class ScipyProblem:
         physics.rhs(0.0, self.y0.copy(), self.p, out)
         strided = np.repeat(self.y0[:, None], 2, axis=1)[:, 0]
         physics.rhs(0.0, strided, self.p, out)
+        holding_ratio(self.y0, self.p)
+        friction_switch(self.y0, self.p, 0, 0.0)
         Y = np.ascontiguousarray(np.repeat(self.y0[None, :], 2, axis=0))
         sample_signals(Y, self.p, self.fs)
         return time.perf_counter() - tick
 
     def solve(self, method, rtol):
-        """One ``solve_ivp`` run; return ``(sol, seconds, rhs_calls, n_warnings)``.
+        """One run of ``solve_ivp`` calls; return ``(sol, seconds, rhs_calls, n_warnings)``.
 
-        ``self.event_calls`` afterwards holds the calls of the event function: one per
-        accepted step, plus the root search of a terminal event (a few dozen).
+        ``sol`` has ``t``, ``y`` (the samples, joined over the segments), ``status`` (1: the
+        theta_min stop, 0: t_end, -1: failure), ``message``, ``nfev``, ``njev``, ``nlu``
+        (summed) and ``segments``. ``self.event_calls`` afterwards holds the calls of the
+        event functions.
         """
         atol = rtol * self.scales
         self.calls = self.event_calls = 0
+        p, y, t = self.p_run, self.y0.copy(), 0.0
+        p[:] = self.p
+        ts, ys, counts = [], [], {"nfev": 0, "njev": 0, "nlu": 0}
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             tick = time.perf_counter()
-            sol = solve_ivp(self.f, (0.0, self.scene.t_end), self.y0.copy(), method=method, t_eval=self.t_eval,
-                            rtol=rtol, atol=atol, events=self.event)
+            switching.start(y, p)
+            while True:
+                t_eval = self.t_eval[np.searchsorted(self.t_eval, t):]
+                seg = solve_ivp(self.f, (t, self.scene.t_end), y, method=method, t_eval=t_eval, rtol=rtol,
+                                atol=atol, events=self.events)
+                for key in counts:
+                    counts[key] += int(getattr(seg, key))
+                ts.append(np.asarray(seg.t))
+                ys.append(np.asarray(seg.y).reshape(P.N_STATE, -1))
+                hit = [i for i, te in enumerate(seg.t_events or []) if len(te)]
+                if seg.status != 1 or hit[0] == 0:
+                    break
+                t, y = float(seg.t_events[hit[0]][0]), np.array(seg.y_events[hit[0]][0])
+                keep = ts[-1] < t  # the sample at the switch, if any, starts the next segment
+                ts[-1], ys[-1] = ts[-1][keep], ys[-1][:, keep]
+                switching.switch(self.switch_terms[hit[0] - 1], y, p)
             seconds = time.perf_counter() - tick
+        sol = types.SimpleNamespace(t=np.concatenate(ts), y=np.concatenate(ys, axis=1), status=seg.status,
+                                    message=seg.message, segments=len(ts), **counts)
         return sol, seconds, self.calls, len(caught)
 
     def signals(self, sol):
@@ -319,6 +379,8 @@ def run_scipy(problem, method, rtol, *, repeats=5):
         "runs": len(times), "t_stop_s": float(sol.t[-1]) if sol.t.size else 0.0,
         "stop_reason": _scipy_stop_reason(sol),
     }
+    if problem.switch_terms:
+        row["segments"] = sol.segments
     if n_warn:
         row["warnings"] = n_warn
     return row, problem.signals(sol)
@@ -447,8 +509,8 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
             if slow is not None:
                 skipped.append({"tolerance": rtol, "reason": f"previous tolerance took {slow:.1f} s > {cap:g} s"})
                 continue
-            if method == OURS:
-                row, sig = run_ours(scene, rtol, repeats=repeats)
+            if method in PROJECT_METHODS:
+                row, sig = run_ours(scene, rtol, repeats=repeats, method=PROJECT_METHODS[method])
             else:
                 row, sig = run_scipy(problem, method, rtol, repeats=repeats)
                 if max(row["seconds_all"]) > cap:
@@ -456,15 +518,20 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
             rows.append(_score(row, sig, ref))
             say(f"{scene.name}: {method:6s} rtol {rtol:.1e}: error {row['error']:.2e}, {row['seconds']:.4f} s, "
                 f"{row['rhs_evals']} RHS evaluations{'' if row['valid'] else ' (INVALID: ' + row['stop_reason'] + ')'}")
-        methods[method] = {"kind": "project" if method == OURS else "scipy.integrate.solve_ivp",
+        methods[method] = {"kind": "project" if method in PROJECT_METHODS else "scipy.integrate.solve_ivp",
                            "rows": rows, "skipped": skipped}
     ratio, detail = speedups(methods)
     ratio_min, _ = speedups(methods, "seconds_min")
+    switch_gain = {}
+    for target in TARGETS:
+        ours, explicit = (cost_at_error(methods[m]["rows"], target)[0] for m in (OURS, OURS_EXPLICIT))
+        switch_gain[target_key(target)] = explicit / ours if ours and explicit else None
     return {
         "scene": scene.to_dict(), "fs_hz": problem.fs, "n_samples": ref_info["n_samples"],
         "t_stop_s": ref_info["t_stop_s"], "stop_reason": ref_info["stop_reason"],
         "reference": ref_info, "methods": methods,
         "speedup_vs_scipy": ratio, "speedup_detail": detail, "speedup_vs_scipy_min_times": ratio_min,
+        "speedup_vs_dop853_only": switch_gain,
     }
 
 
@@ -584,9 +651,9 @@ with package_cache():
         g[1] = 1.0
 
     _N_EVENTS = len(physics.EVENT_NAMES)
-    _LOOP_MOTION_TWICE = rk.specialize(rk.dop853_loop, "dop853_bench_motion_twice", rhs=_rhs_motion_twice,
+    _LOOP_MOTION_TWICE = rk.specialize(rk.adaptive_loop, "bench_motion_twice", rhs=_rhs_motion_twice,
                                        events=_disk_events, n_events=_N_EVENTS)
-    _LOOP_NO_LIFTOFF = rk.specialize(rk.dop853_loop, "dop853_bench_no_liftoff", rhs=physics.rhs,
+    _LOOP_NO_LIFTOFF = rk.specialize(rk.adaptive_loop, "bench_no_liftoff", rhs=physics.rhs,
                                      events=_theta_event_only, n_events=_N_EVENTS)
 
 
@@ -598,14 +665,15 @@ def _drive(kernel, scene, rtol):
     atol = rtol * tolerance_scales(scene, y)
     n_samples = int(math.floor(scene.t_end * fs + 1e-9)) + 1
     Y = np.empty((n_samples, P.N_STATE))
-    stats = np.zeros(3, dtype=np.int64)
+    stats = np.zeros(rk.N_STATS, dtype=np.int64)
+    mode = rk.new_mode(scene.solver.method)
     tick = time.perf_counter()
-    kernel(0.0, y.copy(), 0.0, 0.0, p, rtol, atol, 1.0 / fs, 0, Y[:0], 0, np.zeros(3, np.int64))
+    kernel(0.0, y.copy(), 0.0, 0.0, p, rtol, atol, 1.0 / fs, 0, Y[:0], 0, stats.copy(), mode.copy())
     compile_s = time.perf_counter() - tick
     t, h, k, status = 0.0, 0.0, 0, rk.PAUSED
     tick = time.perf_counter()
     while status == rk.PAUSED:
-        status, t, h, k = kernel(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, STEPS_PER_CHUNK, stats)
+        status, t, h, k = kernel(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, STEPS_PER_CHUNK, stats, mode)
     return time.perf_counter() - tick, [int(v) for v in stats], compile_s
 
 
@@ -627,7 +695,7 @@ def kernel_profile(scene, *, rtol=None, rounds=7):
             seconds, stats[name], _ = _drive(kern, scene, rtol)
             times[name].append(seconds)
     best = {name: min(v) for name, v in times.items()}
-    steps, rejected, evals = stats["project"]
+    steps, rejected, evals = stats["project"][:3]
     motion_s = max(0.0, best["motion_twice"] - best["project"])
     liftoff_s = max(0.0, best["project"] - best["no_liftoff_check"])
     loop_s = best["project"] - motion_s - liftoff_s
@@ -718,7 +786,8 @@ def plot(result, path):
 
     names = list(result["scenes"])
     fig, axes = plt.subplots(2, len(names), figsize=(5.2 * len(names), 8.5), squeeze=False)
-    styles = {OURS: ("k", "o", "ours (numba DOP853)"), "RK45": ("tab:blue", "s", "scipy RK45"),
+    styles = {OURS: ("k", "o", "ours (numba DOP853 + Rodas5P, auto)"),
+              OURS_EXPLICIT: ("0.55", "o", "ours, DOP853 only"), "RK45": ("tab:blue", "s", "scipy RK45"),
               "DOP853": ("tab:orange", "^", "scipy DOP853"), "Radau": ("tab:green", "v", "scipy Radau"),
               "LSODA": ("tab:red", "D", "scipy LSODA")}
     for col, name in enumerate(names):
@@ -780,8 +849,10 @@ def summary_lines(result):
             else:
                 flag = "" if d["bound"] is None else f", {d['bound'].split(' (')[0]}"
                 parts.append(f"{key}: {ratio:.1f}x vs {d['fastest_scipy']}{flag}")
+        gain = ", ".join(f"{k}: {'n/a' if v is None else f'{v:.2f}x'}" for k, v in rec["speedup_vs_dop853_only"].items())
         lines.append(f"{name}: speedup at matched error " + "; ".join(parts)
-                     + f" [reference error estimate {rec['reference']['error_estimate']:.1e}]")
+                     + f" [reference error estimate {rec['reference']['error_estimate']:.1e}]"
+                     + f"; auto vs DOP853 only: {gain}")
     return lines
 
 

@@ -34,6 +34,7 @@ from typing import Any
 
 import yaml
 
+from .integrate.rk import METHODS as SOLVER_METHODS
 from .physics.initial import rolling_velocity
 from .physics.parameters import MODELS as PHYSICS_MODELS
 from .physics.friction import DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH, SIGN_LAWS
@@ -256,16 +257,18 @@ class Friction:
 
 @dataclass(frozen=True, kw_only=True)
 class Solver:
-    """Integrator settings: rtol, fs (Hz; None = chosen from the disk), stop angle, step cap."""
+    """Integrator settings: rtol, fs (Hz; None = chosen from the disk), stop angle, step cap,
+    and the method (``auto``: DOP853, switching to Rodas5P where the motion is stiff)."""
 
     rtol: float = 1e-10
     fs: float | None = None
     theta_min_deg: float = 1.0
     max_steps: int = 20_000_000
+    method: str = "auto"
 
     def to_dict(self) -> dict:
         return {"rtol": self.rtol, "fs": self.fs, "theta_min_deg": self.theta_min_deg,
-                "max_steps": self.max_steps}
+                "max_steps": self.max_steps, "method": self.method}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -336,11 +339,12 @@ _HELP = {
     "friction": "give a mapping with sign and width",
     "friction.sign": f"give one of {', '.join(repr(s) for s in SIGN_LAWS)}",
     "friction.width": f"give the sgn() regularisation width in rad/s, > 0, e.g. {DEFAULT_SIGN_WIDTH:g}",
-    "solver": "give a mapping with rtol, fs, theta_min_deg, max_steps",
+    "solver": "give a mapping with rtol, fs, theta_min_deg, max_steps, method",
     "solver.rtol": "give a relative tolerance in (0, 1e-2], e.g. 1e-10",
     "solver.fs": "give the sample rate in Hz (> 0), or null to choose it from the disk",
     "solver.theta_min_deg": "give the stop angle in degrees, in [0, 90), e.g. 1",
     "solver.max_steps": "give a positive whole number of steps, e.g. 20000000",
+    "solver.method": "choose auto, dop853 or rodas5p",
     "mu": "give a list of friction coefficients > 0, e.g. [0.2, 0.3, 0.5]",
     "analysis": "give a mapping or a list of plain data (or leave it out)",
     "audio": "give a mapping or a list of plain data (or leave it out)",
@@ -356,7 +360,7 @@ _SCHEMA: dict[str, Any] = {
     "initial": _INITIAL_KEYS,
     "t_end": None,
     "friction": ("sign", "width"),
-    "solver": ("rtol", "fs", "theta_min_deg", "max_steps"),
+    "solver": ("rtol", "fs", "theta_min_deg", "max_steps", "method"),
     "mu": None,
     "analysis": _FREE,
     "audio": _FREE,
@@ -607,6 +611,7 @@ def _solver(data: Mapping) -> Solver:
         theta_min_deg=_number(s, "theta_min_deg", "solver", default=1.0,
                               check=lambda x: 0.0 <= x < 90.0, rule="in [0, 90)"),
         max_steps=_whole_number(s, "max_steps", "solver", default=20_000_000),
+        method=_choice(s, "method", "solver", SOLVER_METHODS, default="auto"),
     )
 
 

@@ -17,7 +17,7 @@ from .physics import switching
 from .physics.kinematics import rotation_matrix
 
 integrate_disk = rk.specialize(
-    rk.dop853_loop, "dop853_deformable_disk",
+    rk.adaptive_loop, "deformable_disk",
     rhs=physics.rhs, events=physics.events, n_events=len(physics.EVENT_NAMES),
 )
 
@@ -133,10 +133,11 @@ def simulate(scene, *, fs=None, progress=None):
     atol = rtol * tolerance_scales(scene, y)
     n_samples = int(math.floor(scene.t_end * fs + 1e-9)) + 1
     Y = np.empty((n_samples, P.N_STATE))
-    stats = np.zeros(3, dtype=np.int64)
+    stats = np.zeros(rk.N_STATS, dtype=np.int64)
+    mode = rk.new_mode(scene.solver.method)
 
     tick = time.perf_counter()  # first call compiles (or loads the cache) on an empty interval
-    integrate_disk(0.0, y.copy(), 0.0, 0.0, p, rtol, atol, 1.0 / fs, 0, Y[:0], 0, np.zeros(3, np.int64))
+    integrate_disk(0.0, y.copy(), 0.0, 0.0, p, rtol, atol, 1.0 / fs, 0, Y[:0], 0, stats.copy(), mode.copy())
     compile_s = time.perf_counter() - tick
 
     t, h, k, status, reason = 0.0, 0.0, 0, rk.PAUSED, None
@@ -149,7 +150,7 @@ def simulate(scene, *, fs=None, progress=None):
         if budget <= 0:
             reason = rk.STATUS[rk.MAX_STEPS]
             break
-        status, t, h, k = integrate_disk(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, budget, stats)
+        status, t, h, k = integrate_disk(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, budget, stats, mode)
         if status >= rk.EVENT0 + physics.STOP_EVENTS:  # a friction term switches: next segment
             segments[switching.switch(status - rk.EVENT0 - physics.STOP_EVENTS, y, p)] += 1
             recent.append(t)
@@ -164,9 +165,8 @@ def simulate(scene, *, fs=None, progress=None):
     run_s = time.perf_counter() - tick
 
     signals = sample_signals(Y[:k], p, fs)
-    stats_out = dict(steps=int(stats[0]), rejected_steps=int(stats[1]), rhs_evaluations=int(stats[2]),
-                     compile_s=compile_s, run_s=run_s, rtol=rtol, atol=atol.tolist(), method="DOP853",
-                     friction_segments=segments)
+    stats_out = dict(zip(rk.STATS, stats.tolist()), compile_s=compile_s, run_s=run_s, rtol=rtol,
+                     atol=atol.tolist(), method=scene.solver.method, friction_segments=segments)
     return Trajectory(signals=signals, fs=fs, stop_reason=reason, t_stop=float(t), final_state=y,
                       stats=stats_out, checks=budget_checks(signals, p))
 

@@ -144,8 +144,9 @@ def test_thick_disk_is_a_warning_not_an_error(capsys, workdir):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_interrupted_run_leaves_the_previous_outputs_whole(workdir, sig):
-    slow = changed("friction", {"width": 1e-9})
+    slow = changed("friction", {"width": 1e-9})  # stiff, and DOP853 alone: minutes of stepping
     slow["t_end"] = 200
+    slow.setdefault("solver", {})["method"] = "dop853"
     (workdir / "slow.yaml").write_text(yaml.safe_dump(slow))
     proc = subprocess.Popen([sys.executable, "-m", "pipeline", "simulate", "slow.yaml", "-o", "out"],
                             cwd=workdir, stderr=subprocess.PIPE, text=True)

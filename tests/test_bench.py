@@ -24,7 +24,7 @@ def quick_bench(tmp_path_factory):
 def test_errors_fall_as_the_tolerance_tightens(quick_bench):
     result, _, _ = quick_bench
     methods = result["scenes"]["tiny"]["methods"]
-    for name in ("ours", "DOP853"):
+    for name in ("ours", "ours_dop853", "DOP853"):
         rows = methods[name]["rows"]
         assert [r["tolerance"] for r in rows] == sorted((r["tolerance"] for r in rows), reverse=True)
         assert len(rows) >= 2 and all(r["valid"] for r in rows)
@@ -34,11 +34,12 @@ def test_errors_fall_as_the_tolerance_tightens(quick_bench):
 
 
 def test_same_algorithm_same_work(quick_bench):
-    """scipy's DOP853 on the same RHS and tolerances takes the steps ours takes."""
+    """scipy's DOP853 on the same RHS and tolerances takes the steps ours takes held to DOP853."""
     result, _, _ = quick_bench
     methods = result["scenes"]["tiny"]["methods"]
-    for ours, theirs in zip(methods["ours"]["rows"], methods["DOP853"]["rows"]):
+    for ours, theirs in zip(methods["ours_dop853"]["rows"], methods["DOP853"]["rows"]):
         assert theirs["error"] == pytest.approx(ours["error"], rel=0.2)
+        assert ours["implicit_steps"] == 0
 
 
 def test_json_schema_is_complete(quick_bench):
@@ -52,7 +53,7 @@ def test_json_schema_is_complete(quick_bench):
     assert on_disk["compile_s"]["this_process_s"] >= 0.0
 
     rec = on_disk["scenes"]["tiny"]
-    assert set(rec["methods"]) == {"ours", "RK45", "DOP853", "Radau", "LSODA"}
+    assert set(rec["methods"]) == {"ours", "ours_dop853", "RK45", "DOP853", "Radau", "LSODA"}
     for name, method in rec["methods"].items():
         assert method["rows"], name
         for row in method["rows"]:
@@ -60,7 +61,7 @@ def test_json_schema_is_complete(quick_bench):
             assert set(row["errors"]) == {"theta", "phidot", "w1", "Fz"}
             assert row["error"] == max(row["errors"].values())
             assert row["seconds"] > 0 and row["rhs_evals"] > 0
-    assert set(rec["speedup_vs_scipy"]) == TARGET_KEYS
+    assert set(rec["speedup_vs_scipy"]) == set(rec["speedup_vs_dop853_only"]) == TARGET_KEYS
     for value in rec["speedup_vs_scipy"].values():
         assert value is None or (math.isfinite(value) and value > 0)
 
@@ -114,3 +115,19 @@ def test_scenes_are_selected_by_name_and_cut_short_when_quick():
     assert full["nonsteady"].initial.omega == -1.5 and full["nonsteady"].t_end == 16.0
     with pytest.raises(ValueError, match="unknown benchmark scene"):
         bench.bench_scenes(["nope"])
+
+
+def test_scipy_follows_the_exact_friction_law_segment_by_segment():
+    """The scipy chain of solve_ivp calls switches where the project's driver does."""
+    scene = make_scene("tiny_exact", t_end=0.5, friction={"sign": "exact"})
+    problem = bench.ScipyProblem(scene)
+    assert problem.switch_terms == [0, 1]  # d3 = 0 cannot switch
+    sol, _, calls, _ = problem.solve("DOP853", 1e-10)
+    row, ours = bench.run_ours(scene, 1e-10, repeats=1)
+    assert sol.status == 0 and calls > 0
+    # the unbent start rings the bending mode and theta' sticks and slips ~16 times in 0.5 s;
+    # how many of the shortest sticks a run resolves depends on its steps (both codes move
+    # between 31 and 35 switches in 0.3 s over rtol 1e-8 ... 1e-12)
+    assert row["segments"] > 30 and abs(sol.segments - row["segments"]) <= 4
+    errors, n = bench.signal_errors(problem.signals(sol), ours)
+    assert n == len(ours["t"]) and errors["theta"] < 1e-9 and errors["phidot"] < 1e-9, errors

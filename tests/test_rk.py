@@ -1,4 +1,4 @@
-"""The DOP853 loop on problems with known solutions; no disk physics imported."""
+"""The adaptive loop (DOP853, Rodas5P, auto) on problems with known solutions; no disk physics."""
 import math
 
 import numba
@@ -29,20 +29,20 @@ def never(t, y, p, g):
     g[0] = 1.0
 
 
-oscillator_loop = rk.specialize(rk.dop853_loop, "dop853_test_oscillator", rhs=oscillator, events=below_half,
+oscillator_loop = rk.specialize(rk.adaptive_loop, "test_oscillator", rhs=oscillator, events=below_half,
                                 n_events=1)
-blow_up_loop = rk.specialize(rk.dop853_loop, "dop853_test_blow_up", rhs=blow_up, events=never, n_events=1)
+blow_up_loop = rk.specialize(rk.adaptive_loop, "test_blow_up", rhs=blow_up, events=never, n_events=1)
 
 OMEGA = 2 * math.pi * 3.0
 
 
-def run_oscillator(rtol, *, threshold=-2.0, t_end=10.0, dt=0.01, max_steps=10**6):
+def run_oscillator(rtol, *, threshold=-2.0, t_end=10.0, dt=0.01, max_steps=10**6, method="dop853"):
     y = np.array([1.0, 0.0])
     n = int(round(t_end / dt)) + 1
     Y = np.full((n, 2), np.nan)
-    stats = np.zeros(3, np.int64)
+    stats = np.zeros(rk.N_STATS, np.int64)
     status, t, h, k = oscillator_loop(0.0, y, 0.0, t_end, np.array([OMEGA, threshold]), rtol,
-                                      np.full(2, rtol), dt, 0, Y, max_steps, stats)
+                                      np.full(2, rtol), dt, 0, Y, max_steps, stats, rk.new_mode(method))
     return status, t, k, Y, stats, y
 
 
@@ -69,11 +69,12 @@ def test_output_does_not_depend_on_chunking():
     _, _, _, whole, _, _ = run_oscillator(1e-10)
     y = np.array([1.0, 0.0])
     Y = np.full_like(whole, np.nan)
-    stats = np.zeros(3, np.int64)
+    stats = np.zeros(rk.N_STATS, np.int64)
+    mode = rk.new_mode("dop853")
     t, h, k, status = 0.0, 0.0, 0, rk.PAUSED
     while status == rk.PAUSED:
         status, t, h, k = oscillator_loop(t, y, h, 10.0, np.array([OMEGA, -2.0]), 1e-10, np.full(2, 1e-10),
-                                          0.01, k, Y, 7, stats)
+                                          0.01, k, Y, 7, stats, mode)
     assert status == rk.FINISHED
     np.testing.assert_array_equal(Y, whole)
 
@@ -89,8 +90,9 @@ def test_event_is_located_on_the_interpolant():
 def test_singularity_ends_with_step_collapse_and_keeps_samples():
     y = np.array([1.0])
     Y = np.full((201, 1), np.nan)
-    stats = np.zeros(3, np.int64)
-    status, t, h, k = blow_up_loop(0.0, y, 0.0, 2.0, np.zeros(1), 1e-8, np.full(1, 1e-8), 0.01, 0, Y, 10**6, stats)
+    stats = np.zeros(rk.N_STATS, np.int64)
+    status, t, h, k = blow_up_loop(0.0, y, 0.0, 2.0, np.zeros(1), 1e-8, np.full(1, 1e-8), 0.01, 0, Y, 10**6, stats,
+                                   rk.new_mode("dop853"))
     assert status in (rk.STEP_COLLAPSE, rk.NONFINITE)
     assert t == pytest.approx(1.0, abs=1e-3)
     tt = np.arange(k) * 0.01
@@ -102,3 +104,112 @@ def test_singularity_ends_with_step_collapse_and_keeps_samples():
 def test_pauses_after_max_steps():
     status, t, k, *_ = run_oscillator(1e-8, max_steps=5)
     assert status == rk.PAUSED and 0 < t < 10.0
+
+
+# ----------------------------------------------------------------------------- Rodas5P and the switch
+
+
+@numba.njit(cache=True)
+def prothero_robinson(t, y, p, dydt):
+    """y' = lam (y - sin s) + cos s, s' = 1: solution y = sin s, stiff for lam << 0 (autonomous form)."""
+    dydt[0] = p[0] * (y[0] - math.sin(y[1])) + math.cos(y[1])
+    dydt[1] = 1.0
+
+
+@numba.njit(cache=True)
+def stiff_zone(t, y, p, dydt):
+    """y' = -k(s) (y - sin s) + cos s, k = 1 + p0 exp(-((s - 1.5) / 0.2)^2): stiff near s = 1.5."""
+    k = 1.0 + p[0] * math.exp(-(((y[1] - 1.5) / 0.2) ** 2))
+    dydt[0] = -k * (y[0] - math.sin(y[1])) + math.cos(y[1])
+    dydt[1] = 1.0
+
+
+prothero_loop = rk.specialize(rk.adaptive_loop, "test_prothero_robinson", rhs=prothero_robinson, events=never,
+                              n_events=1)
+zone_loop = rk.specialize(rk.adaptive_loop, "test_stiff_zone", rhs=stiff_zone, events=never, n_events=1)
+
+
+def run_sine(loop, lam, method, *, rtol=1e-8, t_end=3.0, dt=0.01, chunk=10**7):
+    y = np.array([0.0, 0.0])
+    Y = np.full((int(round(t_end / dt)) + 1, 2), np.nan)
+    stats = np.zeros(rk.N_STATS, np.int64)
+    mode = rk.new_mode(method)
+    t, h, k, status = 0.0, 0.0, 0, rk.PAUSED
+    while status == rk.PAUSED:
+        status, t, h, k = loop(t, y, h, t_end, np.array([lam]), rtol, np.full(2, rtol), dt, k, Y, chunk,
+                               stats, mode)
+    assert status == rk.FINISHED and k == Y.shape[0]
+    return Y, stats, y
+
+
+def test_rodas5p_stability_function_is_fifth_order_and_l_stable():
+    from pipeline.integrate.tableaus import RA, RC, RODAS_GAMMA, RODAS_STAGES
+
+    def R(z):  # one step of y' = z y with h = 1 and the exact Jacobian
+        U = np.zeros(RODAS_STAGES)
+        for i in range(RODAS_STAGES):
+            U[i] = (z * (1 + RA[i, :i] @ U[:i]) + RC[i, :i] @ U[:i]) / (1 / RODAS_GAMMA - z)
+        return 1 + RA[-1, :-1] @ U[:-1] + U[-1]
+
+    errors = [abs(R(z) - math.exp(z)) for z in (0.2, 0.1)]
+    assert errors[0] / errors[1] > 2 ** 6 - 4  # local error O(z^6): order 5
+    assert abs(R(-1e9)) < 1e-6  # L-stable: the stiff limit is damped
+
+
+def test_lu_matches_numpy_solve():
+    from pipeline.integrate.linalg import lu_factor, lu_solve
+    rng = np.random.default_rng(3)
+    for n in (1, 4, 11):
+        M = rng.normal(size=(n, n))
+        b = rng.normal(size=n)
+        W, piv, x = M.copy(), np.empty(n, np.int64), b.copy()
+        assert lu_factor(W, piv)
+        lu_solve(W, piv, x)
+        np.testing.assert_allclose(x, np.linalg.solve(M, b), rtol=1e-10, atol=1e-12)
+    assert not lu_factor(np.zeros((3, 3)), np.empty(3, np.int64))
+
+
+@pytest.mark.parametrize("rtol", [1e-6, 1e-9])
+def test_rodas5p_solves_the_oscillator(rtol):
+    status, t, k, Y, stats, _ = run_oscillator(rtol, method="rodas5p")
+    assert status == rk.FINISHED and stats[3] == stats[0] and stats[4] == 0
+    err = np.max(np.abs(Y[:k, 0] - np.cos(OMEGA * np.arange(k) * 0.01)))
+    assert err < 3000 * rtol  # cubic Hermite samples between steps, over 30 periods
+
+
+def test_rodas5p_error_falls_at_high_order():
+    errs, steps = [], []
+    for rtol in (1e-5, 1e-7, 1e-9):
+        _, _, k, Y, stats, y = run_oscillator(rtol, method="rodas5p", dt=10.0)
+        errs.append(abs(y[0] - math.cos(OMEGA * 10.0)))
+        steps.append(stats[0])
+    assert errs[0] > 10 * errs[1] > 100 * errs[2]
+    assert steps[2] / steps[0] < 1e4 ** (1 / 4.5)  # 1e4 x tighter: 1e4^(1/5) = 6.3 more steps at order 5
+
+
+def test_auto_switches_to_rodas5p_on_a_stiff_problem():
+    tt = np.arange(301) * 0.01
+    Y_auto, s_auto, y_auto = run_sine(prothero_loop, -1e6, "auto")
+    Y_dop, s_dop, y_dop = run_sine(prothero_loop, -1e6, "dop853")
+    for y in (y_auto, y_dop):
+        assert y[0] == pytest.approx(math.sin(3.0), abs=1e-8)
+    np.testing.assert_allclose(Y_dop[:, 0], np.sin(tt), atol=1e-6)
+    # Rodas5P steps of ~0.4 s: the samples in between carry its 4th-order interpolant's error
+    np.testing.assert_allclose(Y_auto[:, 0], np.sin(tt), atol=(0.4 ** 5) / 20)
+    assert s_auto[4] >= 1 and s_auto[3] > 0.5 * s_auto[0]  # it switched, and stayed
+    assert s_auto[2] < s_dop[2] / 1000  # 1e6 x 3 s over DOP853's stability limit: ~5e5 steps
+
+
+def test_auto_goes_back_to_dop853_when_the_stiffness_ends():
+    tt = np.arange(401) * 0.01
+    Y, stats, _ = run_sine(zone_loop, 1e5, "auto", t_end=4.0)
+    np.testing.assert_allclose(Y[:, 0], np.sin(tt), atol=1e-6)
+    assert stats[4] == 2  # in and out of the stiff window
+    _, dop, _ = run_sine(zone_loop, 1e5, "dop853", t_end=4.0)
+    assert stats[2] < dop[2] / 10
+
+
+def test_auto_output_does_not_depend_on_chunking():
+    whole, _, _ = run_sine(zone_loop, 1e5, "auto", t_end=4.0)
+    chunked, _, _ = run_sine(zone_loop, 1e5, "auto", t_end=4.0, chunk=3)
+    np.testing.assert_array_equal(chunked, whole)

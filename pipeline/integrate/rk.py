@@ -1,4 +1,13 @@
-"""Adaptive Dormand-Prince 8(5,3) loop with dense output and terminal events.
+"""Adaptive loop with dense output and terminal events: DOP853, Rodas5P, or both.
+
+The loop steps with the explicit Dormand-Prince 8(5,3) pair while the problem is not
+stiff and with the L-stable Rosenbrock method Rodas5P (finite-difference Jacobian, one
+LU per step size) where it is. ``method = AUTO`` switches between them on two
+estimates of h |lambda|, the step times the largest eigenvalue of the Jacobian:
+Hairer's test from the last two DOP853 stages (both at t + h), and a power iteration
+on the Rosenbrock Jacobian. The switch goes to Rodas5P after
+``SWITCH_VOTES`` accepted explicit steps beyond DOP853's stability limit, and back after
+as many Rosenbrock steps whose size the explicit method could take stably.
 
 The loop knows nothing about disks. It is written once, as a template whose
 right-hand side ``rhs(t, y, p, dydt)`` and event function ``events(t, y, p, g)``
@@ -9,7 +18,9 @@ compiled function as an argument, so composition happens at bind time.)
 Contract of the bound functions (both compiled with numba):
 
 ``rhs(t, y, p, dydt)``
-    writes dy/dt, shape (n,), into ``dydt``; ``p`` is a float64 parameter array.
+    writes dy/dt, shape (n,), into ``dydt``; ``p`` is a float64 parameter array. The
+    Rosenbrock steps take the system as autonomous (df/dt = 0); a time-dependent system
+    carries t as a state with t' = 1.
 ``events(t, y, p, g)``
     writes ``n_events`` event values into ``g``; a value going from >= 0 to <= 0
     within a step is terminal and stops the integration at the located crossing (a
@@ -17,12 +28,23 @@ Contract of the bound functions (both compiled with numba):
 
 Status codes returned by the loop are listed in :data:`STATUS`.
 """
+import hashlib
+import inspect
 import types
 
 import numba
 import numpy as np
 
-from .tableaus import A, B, C, D, E3, E5, N_STAGES
+from .linalg import lu_factor, lu_solve
+from .tableaus import (A, B, C, D, E3, E5, N_STAGES, RA, RC, RH, RODAS_ALPHA, RODAS_GAMMA, RODAS_ORDER,
+                       RODAS_STAGES)
+
+#: Integration methods (the ``method`` argument of the loop).
+DOP853, RODAS5P, AUTO = 0, 1, 2
+METHODS = {"dop853": DOP853, "rodas5p": RODAS5P, "auto": AUTO}
+#: Entries of the loop's ``stats`` array.
+N_STATS = 5
+STATS = ("steps", "rejected_steps", "rhs_evaluations", "implicit_steps", "method_switches")
 
 #: Status codes of the loop. Event ``i`` ends the run with code ``EVENT0 + i``.
 PAUSED, FINISHED, STEP_COLLAPSE, NONFINITE, MAX_STEPS, EVENT0 = 0, 1, 2, 3, 4, 5
@@ -39,6 +61,16 @@ rhs = events = n_events = None
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 ERROR_EXPONENT = -1.0 / 8.0
+RODAS_ERROR_EXPONENT = -1.0 / RODAS_ORDER
+#: h |lambda| beyond which a DOP853 step votes stiff (its real stability limit is ~6.0;
+#: a step held at the limit by the error control sits just below it).
+STIFF_H_LAMBDA = 3.5
+#: h |lambda| below which a Rodas5P step votes non-stiff (DOP853 would be stable with margin).
+NONSTIFF_H_LAMBDA = 2.0
+#: Consecutive accepted steps voting the same way that switch the method.
+SWITCH_VOTES = 3
+POWER_ITERATIONS = 6
+SQRT_EPS = 1.4901161193847656e-08
 N_INTERP = 7  # rows of the dense-output polynomial
 EVENT_BISECTIONS = 60
 
@@ -88,8 +120,42 @@ def stage_state(K, weights, s, h, y, out):
 
 
 @numba.njit(cache=True)
+def rms_error(e, y, y_new, rtol, atol):
+    """RMS of the error estimate ``e`` (n,) over the per-component tolerance."""
+    n = y.shape[0]
+    acc = 0.0
+    for i in range(n):
+        scale = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
+        acc += (e[i] / scale) ** 2
+    return np.sqrt(acc / n)
+
+
+@numba.njit(cache=True)
+def rodas_dense_coefficients(U, y_old, y_new, F):
+    """Fill ``F`` (shape (7, n)) with the 4th-order interpolant of a Rodas5P step.
+
+    Rodas5P's ``y + x dy + x (1 - x) (k0 + x k1 + x^2 k2)`` in the nested form of
+    :func:`interpolate`: rows dy, k0, k1 + k2, -k2 and zeros above.
+    """
+    for i in range(y_old.shape[0]):
+        k0 = 0.0
+        k1 = 0.0
+        k2 = 0.0
+        for j in range(RODAS_STAGES):
+            k0 += RH[0, j] * U[j, i]
+            k1 += RH[1, j] * U[j, i]
+            k2 += RH[2, j] * U[j, i]
+        F[0, i] = y_new[i] - y_old[i]
+        F[1, i] = k0
+        F[2, i] = k1 + k2
+        F[3, i] = -k2
+        for r in range(4, N_INTERP):
+            F[r, i] = 0.0
+
+
+@numba.njit(cache=True)
 def dense_coefficients(K, h, y_old, y_new, F):
-    """Fill ``F`` (shape (7, n)) with the interpolant of a step; needs K[0:16]."""
+    """Fill ``F`` (shape (7, n)) with the DOP853 interpolant of a step; needs K[0:16]."""
     n = y_old.shape[0]
     f_old = K[0]
     f_new = K[N_STAGES]
@@ -121,6 +187,69 @@ def interpolate(F, y_old, x, out):
 
 
 @numba.njit(cache=True)
+def rodas_stage_input(U, s, y, out):
+    """``out = y + sum_{j < s} RA[s, j] U[j]``: the state at which Rodas5P stage ``s`` evaluates f."""
+    for i in range(y.shape[0]):
+        acc = 0.0
+        for j in range(s):
+            acc += RA[s, j] * U[j, i]
+        out[i] = y[i] + acc
+
+
+@numba.njit(cache=True)
+def rodas_stage_rhs(U, s, h, f, out):
+    """``out = f + sum_{j < s} (RC[s, j] / h) U[j]``: right-hand side of stage ``s``'s linear solve."""
+    for i in range(f.shape[0]):
+        acc = 0.0
+        for j in range(s):
+            acc += RC[s, j] * U[j, i]
+        out[i] = f[i] + acc / h
+
+
+@numba.njit(cache=True)
+def stiffness_ratio(f_a, f_b, y_a, y_b):
+    """||f_a - f_b|| / ||y_a - y_b||: Hairer's estimate of |lambda| from two nearby states, 1/s."""
+    num = 0.0
+    den = 0.0
+    for i in range(y_a.shape[0]):
+        num += (f_a[i] - f_b[i]) ** 2
+        den += (y_a[i] - y_b[i]) ** 2
+    return np.sqrt(num / den) if den > 0.0 else 0.0
+
+
+@numba.njit(cache=True)
+def spectral_radius(J, v, w, iterations):
+    """Estimate the largest |eigenvalue| of ``J`` by power iteration; ``v``, ``w`` are scratch.
+
+    The start vector is fixed, so the estimate depends on ``J`` alone (a paused and resumed
+    run switches where an uninterrupted one does). An eigenvalue that dominates the rest by
+    a factor q is found to a factor q**-iterations; between similar eigenvalues the estimate
+    is their size, which is all the switch needs.
+    """
+    n = v.shape[0]
+    for i in range(n):
+        v[i] = 1.0 + i / n
+    rho = 0.0
+    for _ in range(iterations):
+        norm_v = 0.0
+        norm_w = 0.0
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += J[i, j] * v[j]
+            w[i] = acc
+            norm_v += v[i] * v[i]
+            norm_w += acc * acc
+        if norm_w == 0.0 or not np.isfinite(norm_w):
+            return 0.0 if norm_w == 0.0 else np.inf
+        rho = np.sqrt(norm_w / norm_v)
+        norm_w = np.sqrt(norm_w)
+        for i in range(n):
+            v[i] = w[i] / norm_w
+    return rho
+
+
+@numba.njit(cache=True)
 def all_finite(y):
     for v in y:
         if not np.isfinite(v):
@@ -128,7 +257,13 @@ def all_finite(y):
     return True
 
 
-def dop853_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats):
+def new_mode(method):
+    """The loop's ``mode`` array for a method name of :data:`METHODS` (a fresh start)."""
+    m = METHODS[method]
+    return np.array([m, RODAS5P if m == RODAS5P else DOP853, 0], dtype=np.int64)
+
+
+def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, mode):
     """Advance ``y`` (in place) from ``t`` towards ``t_end``, sampling into ``Y``.
 
     Parameters
@@ -155,8 +290,12 @@ def dop853_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stat
         Output buffer; samples at times up to the returned time are written.
     max_steps : int
         Accepted steps after which the call returns with status ``PAUSED``.
-    stats : ndarray of int64, shape (3,)
-        Accumulates accepted steps, rejected steps and right-hand-side evaluations.
+    stats : ndarray of int64, shape (N_STATS,)
+        Accumulates the counters named in :data:`STATS`.
+    mode : ndarray of int64, shape (3,)
+        The method asked for (``DOP853``, ``RODAS5P`` or ``AUTO``), the one in use and the
+        count of consecutive votes to switch; updated in place, so that a paused run
+        resumes where it was (:func:`new_mode` makes one).
 
     Returns
     -------
@@ -170,7 +309,13 @@ def dop853_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stat
         Index of the next sample to write.
     """
     n = y.shape[0]
-    K = np.empty((16, n))
+    K = np.empty((16, n))   # DOP853 stages; Rodas5P uses rows 0-7; row N_STAGES is f(y_new)
+    U = np.empty((RODAS_STAGES, n))
+    J = np.empty((n, n))
+    W = np.empty((n, n))
+    piv = np.empty(n, dtype=np.int64)
+    v = np.empty(n)         # power-iteration scratch
+    w = np.empty(n)
     F = np.empty((N_INTERP, n))
     y_new = np.empty(n)
     y_stage = np.empty(n)
@@ -179,6 +324,7 @@ def dop853_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stat
     g_new = np.empty(n_events)
     g_mid = np.empty(n_events)
     n_samples = Y.shape[0]
+    implicit = mode[1] == RODAS5P
 
     if not all_finite(y):
         return NONFINITE, t, h, k_out
@@ -228,44 +374,96 @@ def dop853_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stat
             return PAUSED, t, h, k_out
         min_step = 10.0 * (np.nextafter(t, np.inf) - t)
         rejected = False
+        have_jacobian = False
         while True:  # attempt steps until one is accepted
             if h < min_step:
                 return STEP_COLLAPSE, t, h, k_out
             t_new = min(t + h, t_end)
             h_try = t_new - t
-            for s in range(1, N_STAGES):
-                stage_state(K, A[s], s, h_try, y, y_stage)
-                rhs(t + C[s] * h_try, y_stage, p, K[s])
-            stage_state(K, B, N_STAGES, h_try, y, y_new)
-            rhs(t_new, y_new, p, K[N_STAGES])
-            stats[2] += N_STAGES
-            if not all_finite(y_new) or not all_finite(K[N_STAGES]):
+            if implicit:
+                if not have_jacobian:  # forward differences around y, reused by the retries
+                    for j in range(n):
+                        delta = SQRT_EPS * max(abs(y[j]), atol[j])
+                        y_stage[:] = y
+                        y_stage[j] += delta
+                        rhs(t, y_stage, p, K[1])
+                        for i in range(n):
+                            J[i, j] = (K[1, i] - K[0, i]) / delta
+                    stats[2] += n
+                    have_jacobian = True
+                for i in range(n):
+                    for j in range(n):
+                        W[i, j] = -J[i, j]
+                    W[i, i] += 1.0 / (RODAS_GAMMA * h_try)
                 err = np.inf
+                if lu_factor(W, piv):
+                    for s in range(RODAS_STAGES):
+                        if s > 0:
+                            rodas_stage_input(U, s, y, y_stage)
+                            rhs(t + RODAS_ALPHA[s] * h_try, y_stage, p, K[s])
+                        rodas_stage_rhs(U, s, h_try, K[s], U[s])
+                        lu_solve(W, piv, U[s])
+                    for i in range(n):
+                        y_new[i] = y_stage[i] + U[RODAS_STAGES - 1, i]
+                    rhs(t_new, y_new, p, K[N_STAGES])
+                    stats[2] += RODAS_STAGES
+                    if all_finite(y_new) and all_finite(K[N_STAGES]):
+                        err = rms_error(U[RODAS_STAGES - 1], y, y_new, rtol, atol)
+                exponent = RODAS_ERROR_EXPONENT
             else:
-                err = error_norm(K, h_try, y, y_new, rtol, atol)
+                for s in range(1, N_STAGES):
+                    stage_state(K, A[s], s, h_try, y, y_stage)
+                    rhs(t + C[s] * h_try, y_stage, p, K[s])
+                stage_state(K, B, N_STAGES, h_try, y, y_new)
+                rhs(t_new, y_new, p, K[N_STAGES])
+                stats[2] += N_STAGES
+                if not all_finite(y_new) or not all_finite(K[N_STAGES]):
+                    err = np.inf
+                else:
+                    err = error_norm(K, h_try, y, y_new, rtol, atol)
+                exponent = ERROR_EXPONENT
             if err < 1.0:
-                factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err ** ERROR_EXPONENT)
+                factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err ** exponent)
                 if rejected:
                     factor = min(1.0, factor)
                 h_next = h_try * factor if t_new < t_end else h
                 break
-            h *= max(MIN_FACTOR, SAFETY * err ** ERROR_EXPONENT) if np.isfinite(err) else MIN_FACTOR
+            h *= max(MIN_FACTOR, SAFETY * err ** exponent) if np.isfinite(err) else MIN_FACTOR
             rejected = True
             stats[1] += 1
         stats[0] += 1
         steps += 1
+        step_implicit = implicit
+        if step_implicit:
+            stats[3] += 1
 
-        # The dense output (3 extra stages) is built only for a step that holds a sample or an event.
+        # Method vote (AUTO): h |lambda| against the explicit method's stability limit.
+        if mode[0] == AUTO:
+            if implicit:
+                vote = h_try * spectral_radius(J, v, w, POWER_ITERATIONS) < NONSTIFF_H_LAMBDA
+            else:  # stage 11 and the result are both at t + h
+                vote = h_try * stiffness_ratio(K[N_STAGES], K[N_STAGES - 1], y_new, y_stage) > STIFF_H_LAMBDA
+            mode[2] = mode[2] + 1 if vote else 0
+            if mode[2] >= SWITCH_VOTES:
+                implicit = not implicit
+                mode[1] = RODAS5P if implicit else DOP853
+                mode[2] = 0
+                stats[4] += 1
+
+        # The dense output is built only for a step that holds a sample or an event.
         events(t_new, y_new, p, g_new)
         crossed = False
         for e in range(n_events):
             crossed = crossed or not g_new[e] > 0.0
         if crossed or (k_out < n_samples and k_out * dt_out <= t_new):
-            for s in range(N_STAGES + 1, 16):
-                stage_state(K, A[s], s, h_try, y, y_stage)
-                rhs(t + C[s] * h_try, y_stage, p, K[s])
-            stats[2] += 3
-            dense_coefficients(K, h_try, y, y_new, F)
+            if step_implicit:
+                rodas_dense_coefficients(U, y, y_new, F)
+            else:  # DOP853's 3 extra stages
+                for s in range(N_STAGES + 1, 16):
+                    stage_state(K, A[s], s, h_try, y, y_stage)
+                    rhs(t + C[s] * h_try, y_stage, p, K[s])
+                stats[2] += 3
+                dense_coefficients(K, h_try, y, y_new, F)
 
         # Terminal events: locate the earliest crossing by bisection on the interpolant.
         status = FINISHED
@@ -312,10 +510,11 @@ def specialize(template, name, **bindings):
     Parameters
     ----------
     template : function
-        A pure-Python template such as :func:`dop853_loop`.
+        A pure-Python template such as :func:`adaptive_loop`.
     name : str
-        Unique name of the specialization; it names the numba cache entry, so two
-        specializations must never share one.
+        Name of the specialization. The numba cache entry is named by it plus a digest of
+        the bindings (their source, or their value), because numba checks only the
+        template's file for staleness: an edited right-hand side gets a new entry.
     **bindings
         Values for the template's free names (compiled functions, constants).
 
@@ -323,6 +522,16 @@ def specialize(template, name, **bindings):
     -------
     numba.core.registry.CPUDispatcher
     """
+    digest = hashlib.sha1()
+    for key in sorted(bindings):
+        value = bindings[key]
+        func = getattr(value, "py_func", value)
+        try:
+            text = inspect.getsource(func)
+        except (OSError, TypeError):
+            text = repr(value)
+        digest.update(f"{key}={text}".encode())
+    name = f"{name}_{digest.hexdigest()[:10]}"
     code = template.__code__.replace(co_name=name, co_qualname=name)
     scope = dict(template.__globals__)
     scope.update(bindings)

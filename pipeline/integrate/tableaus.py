@@ -1,10 +1,11 @@
-"""Dormand-Prince 8(5,3) tableau and its 7th-order dense-output coefficients, as data.
+"""Tableaus as data: Dormand-Prince 8(5,3) with its 7th-order dense output, and Rodas5P.
 
 Coefficients of Hairer, Norsett & Wanner, *Solving ODEs I*, Sec. II.10 (DOP853),
 as tabulated in SciPy (``scipy/integrate/_ivp/dop853_coefficients.py``, BSD-3-Clause).
 ``A`` holds the 12 stages of the step, the FSAL stage and the 3 extra stages of the
 dense output (rows 13-15); ``B`` the 8th-order weights; ``E5``, ``E3`` the 5th- and
-3rd-order error estimators; ``D`` the interpolant rows.
+3rd-order error estimators; ``D`` the interpolant rows. The Rodas5P section below
+holds the stiff method the loop switches to (``RA``, ``RC``, ``RODAS_ALPHA``, ``RODAS_GAMMA``).
 """
 import numpy as np
 
@@ -199,3 +200,55 @@ D[3, 12] = -0.43533456590011143754432175058e+2
 D[3, 13] = 0.96324553959188282948394950600e+2
 D[3, 14] = -0.39177261675615439165231486172e+2
 D[3, 15] = -0.14972683625798562581422125276e+3
+
+
+# ----------------------------------------------------------------------------- Rodas5P
+# Rosenbrock-Wanner method of order 5(4), 8 stages, stiffly accurate and L-stable:
+# G. Steinebach, "Construction of Rosenbrock-Wanner method Rodas5P and numerical benchmarks
+# within the Julia Differential Equations package", BIT Numer. Math. 63, 27 (2023).
+# Coefficients in the transformed ("U") form of Hairer & Wanner, Solving ODEs II, Sec. IV.7:
+#   (I / (h GAMMA) - J) U_i = f(t + ALPHA_i h, y + sum_j RA_ij U_j) + sum_j (RC_ij / h) U_j
+#   y_new = y + sum_j RA_7j U_j + U_7
+# The last stage's input y + sum_j RA_7j U_j is the embedded 4th-order solution, so U_7 is
+# the error estimate (the form of OrdinaryDiffEq.jl's Rodas5P).
+
+RODAS_STAGES = 8
+RODAS_ORDER = 5
+RODAS_GAMMA = 0.21193756319429014
+
+RODAS_ALPHA = np.array([0.0, 0.6358126895828704, 0.4095798393397535, 0.9769306725060716,
+                        0.4288403609558664, 1.0, 1.0, 1.0])
+
+_RODAS_LAST = [-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256,
+               0.030198172008377946, 1.0]
+RA = np.zeros((RODAS_STAGES, RODAS_STAGES))
+RA[1, :1] = [3.0]
+RA[2, :2] = [2.849394379747939, 0.45842242204463923]
+RA[3, :3] = [-6.954028509809101, 2.489845061869568, -10.358996098473584]
+RA[4, :4] = [2.8029986275628964, 0.5072464736228206, -0.3988312541770524, -0.04721187230404641]
+RA[5, :5] = _RODAS_LAST[:5]
+RA[6, :6] = _RODAS_LAST
+RA[7, :7] = _RODAS_LAST + [1.0]
+
+RC = np.zeros((RODAS_STAGES, RODAS_STAGES))
+RC[1, :1] = [-14.155112264123755]
+RC[2, :2] = [-17.97296035885952, -2.859693295451294]
+RC[3, :3] = [147.12150275711716, -1.41221402718213, 71.68940251302358]
+RC[4, :4] = [165.43517024871676, -0.4592823456491126, 42.90938336958603, -5.961986721573306]
+RC[5, :5] = [24.854864614690072, -3.0009227002832186, 47.4931110020768, 5.5814197821558125,
+             -0.6610691825249471]
+RC[6, :6] = [30.91273214028599, -3.1208243349937974, 77.79954646070892, 34.28646028294783,
+             -19.097331116725623, -28.087943162872662]
+RC[7, :7] = [37.80277123390563, -3.2571969029072276, 112.26918849496327, 66.9347231244047,
+             -40.06618937091002, -54.66780262877968, -9.48861652309627]
+
+# Dense output of order 4 (same source): with k_r = sum_j RH_rj U_j,
+#   y(t + x h) = (1 - x) y + x (y_new + (1 - x) (k_0 + x (k_1 + x k_2))).
+RH = np.array([
+    [25.948786856663858, -2.5579724845846235, 10.433815404888879, -2.3679251022685204,
+     0.524948541321073, 1.1241088310450404, 0.4272876194431874, -0.17202221070155493],
+    [-9.91568850695171, -0.9689944594115154, 3.0438037242978453, -24.495224566215796,
+     20.176138334709044, 15.98066361424651, -6.789040303419874, -6.710236069923372],
+    [11.419903575922262, 2.8879645146136994, 72.92137995996029, 80.12511834622643,
+     -52.072871366152654, -59.78993625266729, -0.15582684282751913, 4.883087185713722],
+])

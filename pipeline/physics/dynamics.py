@@ -225,15 +225,24 @@ def events(t, y, p, g):
     _, _, force, _, hold = dynamics(y, p)
     g[0] = y[THETA] - p[THETA_MIN]
     g[1] = force[2]
-    g[2] = g[3] = g[4] = 1.0
-    if p[SIGN_LAW] == EXACT:
-        st, ct = math.sin(y[THETA]), math.cos(y[THETA])
-        rates = (y[THETADOT], -y[PSIDOT] * st, y[PHIDOT] + y[PSIDOT] * ct)
-        for i in range(3):
-            if p[D1 + i] > 0.0:
-                g[2 + i] = p[SLIP1 + i] * rates[i]
-        if p[STICK1] == 1.0:
-            g[2] = 1.0 - abs(hold)
+    for i in range(3):
+        g[2 + i] = friction_switch(y, p, i, hold)
+
+
+@numba.njit(cache=True)
+def friction_switch(y, p, i, hold):
+    """Event value of friction term ``i`` (0: d1 about a1, 1: a2, 2: a3) under the exact law.
+
+    The slipping term's rate times its sign (rad/s), or ``1 - |hold|`` for d1 while theta'
+    sticks (``hold`` from :func:`dynamics`); 1 for a term that cannot switch (smooth law, d_i = 0).
+    """
+    if p[SIGN_LAW] != EXACT or not p[D1 + i] > 0.0:
+        return 1.0
+    if i == 0:
+        return 1.0 - abs(hold) if p[STICK1] == 1.0 else p[SLIP1] * y[THETADOT]
+    if i == 1:
+        return -p[SLIP1 + 1] * y[PSIDOT] * math.sin(y[THETA])
+    return p[SLIP1 + 2] * (y[PHIDOT] + y[PSIDOT] * math.cos(y[THETA]))
 
 
 #: Names of the event functions; the first two end the run, the others a friction segment.
