@@ -70,8 +70,8 @@ from .physics import parameters as P
 from .physics import switching
 from .physics.dynamics import events as _disk_events, friction_switch, holding_ratio, motion as _motion
 from .scene import Scene, scene_from_dict
-from .simulation import (STEPS_PER_CHUNK, budget_checks, default_sample_rate, initial_state, integrate_disk,
-                         sample_signals, simulate, tolerance_scales)
+from .simulation import (STEPS_PER_CHUNK, ChatterGuard, budget_checks, default_sample_rate, initial_state,
+                         integrate_disk, sample_signals, simulate, tolerance_scales)
 
 PAPER_DISK = {"E": 193e9, "rho": 7860, "nu": 0.30, "R": 0.5, "c": 0.01}
 _PSEUDOSTEADY_START = {"kind": "pseudosteady", "theta_deg": 20, "b": 0.0, "P": [1.0, 1.0], "phi_deg": 0, "psi_deg": 0}
@@ -321,6 +321,7 @@ class ScipyProblem:
         p, y, t = self.p_run, self.y0.copy(), 0.0
         p[:] = self.p
         ts, ys, counts = [], [], {"nfev": 0, "njev": 0, "nlu": 0}
+        chatter, status, message = ChatterGuard(), None, None
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             tick = time.perf_counter()
@@ -334,15 +335,19 @@ class ScipyProblem:
                 ts.append(np.asarray(seg.t))
                 ys.append(np.asarray(seg.y).reshape(P.N_STATE, -1))
                 hit = [i for i, te in enumerate(seg.t_events or []) if len(te)]
+                status, message = seg.status, seg.message
                 if seg.status != 1 or hit[0] == 0:
                     break
                 t, y = float(seg.t_events[hit[0]][0]), np.array(seg.y_events[hit[0]][0])
                 keep = ts[-1] < t  # the sample at the switch, if any, starts the next segment
                 ts[-1], ys[-1] = ts[-1][keep], ys[-1][:, keep]
                 switching.switch(self.switch_terms[hit[0] - 1], y, p)
+                if chatter.switched(t):
+                    status, message = -1, "friction_chatter"
+                    break
             seconds = time.perf_counter() - tick
-        sol = types.SimpleNamespace(t=np.concatenate(ts), y=np.concatenate(ys, axis=1), status=seg.status,
-                                    message=seg.message, segments=len(ts), **counts)
+        sol = types.SimpleNamespace(t=np.concatenate(ts), y=np.concatenate(ys, axis=1), status=status,
+                                    message=message, segments=len(ts), **counts)
         return sol, seconds, self.calls, len(caught)
 
     def signals(self, sol):
@@ -652,9 +657,11 @@ with package_cache():
 
     _N_EVENTS = len(physics.EVENT_NAMES)
     _LOOP_MOTION_TWICE = rk.specialize(rk.adaptive_loop, "bench_motion_twice", rhs=_rhs_motion_twice,
-                                       events=_disk_events, n_events=_N_EVENTS)
+                                       events=_disk_events, n_events=_N_EVENTS,
+                                       jacobian_columns=physics.JACOBIAN_COLUMNS)
     _LOOP_NO_LIFTOFF = rk.specialize(rk.adaptive_loop, "bench_no_liftoff", rhs=physics.rhs,
-                                     events=_theta_event_only, n_events=_N_EVENTS)
+                                     events=_theta_event_only, n_events=_N_EVENTS,
+                                     jacobian_columns=physics.JACOBIAN_COLUMNS)
 
 
 def _drive(kernel, scene, rtol):

@@ -19,6 +19,7 @@ from .physics.kinematics import rotation_matrix
 integrate_disk = rk.specialize(
     rk.adaptive_loop, "deformable_disk",
     rhs=physics.rhs, events=physics.events, n_events=len(physics.EVENT_NAMES),
+    jacobian_columns=physics.JACOBIAN_COLUMNS,
 )
 
 #: Accepted steps per call of the compiled loop: progress is reported between calls.
@@ -26,6 +27,19 @@ STEPS_PER_CHUNK = 20_000
 #: Exact friction law: this many switches within CHATTER_SPAN x max(1, t) seconds end the run
 #: ("friction_chatter": the signs no longer settle, a Zeno-like cascade).
 CHATTER_SWITCHES, CHATTER_SPAN = 200, 1e-9
+
+
+class ChatterGuard:
+    """Watches the times of friction switches for a Zeno-like cascade (see CHATTER_SWITCHES)."""
+
+    def __init__(self):
+        self.recent = collections.deque(maxlen=CHATTER_SWITCHES)
+
+    def switched(self, t):
+        """Record a switch at ``t`` (s); True when the run should stop as ``friction_chatter``."""
+        self.recent.append(t)
+        return (len(self.recent) == self.recent.maxlen
+                and self.recent[-1] - self.recent[0] <= CHATTER_SPAN * max(1.0, t))
 
 SIGNALS = ("t", "x1", "y1", "z1", "phi", "theta", "psi", "w1", "phidot", "thetadot", "psidot", "w1dot",
            "Fx", "Fy", "Fz", "energy", "dissipated")
@@ -143,7 +157,7 @@ def simulate(scene, *, fs=None, progress=None):
     t, h, k, status, reason = 0.0, 0.0, 0, rk.PAUSED, None
     switching.start(y, p)
     segments = {"stick": 0, "slip": 0, "flip": 0}
-    recent = collections.deque(maxlen=CHATTER_SWITCHES)
+    chatter = ChatterGuard()
     tick = time.perf_counter()
     while reason is None:
         budget = min(STEPS_PER_CHUNK, scene.solver.max_steps - int(stats[0]))
@@ -153,8 +167,7 @@ def simulate(scene, *, fs=None, progress=None):
         status, t, h, k = integrate_disk(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, budget, stats, mode)
         if status >= rk.EVENT0 + physics.STOP_EVENTS:  # a friction term switches: next segment
             segments[switching.switch(status - rk.EVENT0 - physics.STOP_EVENTS, y, p)] += 1
-            recent.append(t)
-            if len(recent) == recent.maxlen and recent[-1] - recent[0] <= CHATTER_SPAN * max(1.0, t):
+            if chatter.switched(t):
                 reason = "friction_chatter"
         elif status >= rk.EVENT0:
             reason = physics.EVENT_NAMES[status - rk.EVENT0]

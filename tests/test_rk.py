@@ -213,3 +213,26 @@ def test_auto_output_does_not_depend_on_chunking():
     whole, _, _ = run_sine(zone_loop, 1e5, "auto", t_end=4.0)
     chunked, _, _ = run_sine(zone_loop, 1e5, "auto", t_end=4.0, chunk=3)
     np.testing.assert_array_equal(chunked, whole)
+
+
+@numba.njit(cache=True)
+def prothero_with_integral(t, y, p, dydt):
+    """Prothero-Robinson plus z' = y: z enters no rate, so its Jacobian column is zero."""
+    prothero_robinson(t, y, p, dydt)
+    dydt[2] = y[0]
+
+
+def test_declared_jacobian_columns_skip_the_zero_ones():
+    runs = {}
+    for columns in (np.zeros(0, np.int64), np.array([0, 1], np.int64)):
+        loop = rk.specialize(rk.adaptive_loop, "test_integral", rhs=prothero_with_integral, events=never,
+                             n_events=1, jacobian_columns=columns)
+        y = np.zeros(3)
+        stats = np.zeros(rk.N_STATS, np.int64)
+        loop(0.0, y, 0.0, 3.0, np.array([-1e6]), 1e-9, np.full(3, 1e-9), 1.0, 0, np.empty((4, 3)), 10**7,
+             stats, rk.new_mode("rodas5p"))
+        runs[len(columns)] = (y, stats)
+    (y_all, s_all), (y_two, s_two) = runs[0], runs[2]
+    np.testing.assert_allclose(y_two, y_all, rtol=1e-12, atol=1e-14)
+    assert y_two[2] == pytest.approx(1.0 - math.cos(3.0), abs=1e-8)
+    assert s_two[0] == s_all[0] and s_all[2] - s_two[2] == s_all[0]  # one column fewer per Jacobian (per step)

@@ -56,8 +56,11 @@ STATUS = {
     MAX_STEPS: "max_steps",
 }
 
-# Free names of the template, bound per system by :func:`specialize`.
+# Free names of the template, bound per system by :func:`specialize`. ``jacobian_columns``
+# (int64 array) lists the state components the rhs depends on; the Rosenbrock Jacobian's other
+# columns are zero. Empty (the default): all of them.
 rhs = events = n_events = None
+jacobian_columns = np.zeros(0, dtype=np.int64)
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 ERROR_EXPONENT = -1.0 / 8.0
@@ -311,7 +314,8 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
     n = y.shape[0]
     K = np.empty((16, n))   # DOP853 stages; Rodas5P uses rows 0-7; row N_STAGES is f(y_new)
     U = np.empty((RODAS_STAGES, n))
-    J = np.empty((n, n))
+    J = np.zeros((n, n))
+    n_columns = jacobian_columns.shape[0] if jacobian_columns.shape[0] > 0 else n
     W = np.empty((n, n))
     piv = np.empty(n, dtype=np.int64)
     v = np.empty(n)         # power-iteration scratch
@@ -382,14 +386,15 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
             h_try = t_new - t
             if implicit:
                 if not have_jacobian:  # forward differences around y, reused by the retries
-                    for j in range(n):
+                    for c in range(n_columns):
+                        j = jacobian_columns[c] if jacobian_columns.shape[0] > 0 else c
                         delta = SQRT_EPS * max(abs(y[j]), atol[j])
                         y_stage[:] = y
                         y_stage[j] += delta
                         rhs(t, y_stage, p, K[1])
                         for i in range(n):
                             J[i, j] = (K[1, i] - K[0, i]) / delta
-                    stats[2] += n
+                    stats[2] += n_columns
                     have_jacobian = True
                 for i in range(n):
                     for j in range(n):

@@ -245,6 +245,10 @@ def friction_switch(y, p, i, hold):
     return p[SLIP1 + 2] * (y[PHIDOT] + y[PSIDOT] * math.cos(y[THETA]))
 
 
+#: State components the rates depend on: x1, y1 (translation), psi (the disk is round) and
+#: the dissipated work enter none, so the Rosenbrock Jacobian skips their columns.
+JACOBIAN_COLUMNS = np.array([PHI, THETA, W1, PHIDOT, THETADOT, PSIDOT, W1DOT], dtype=np.int64)
+
 #: Names of the event functions; the first two end the run, the others a friction segment.
 EVENT_NAMES = ("theta_min", "liftoff", "switch_theta", "switch_a2", "switch_a3")
 STOP_EVENTS = 2
