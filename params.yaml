@@ -10,7 +10,7 @@ scenes:
     dissipation: {d: [30, 3, 0], beta: 100}
     initial: {kind: pseudosteady, theta_deg: 20, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0}
     t_end: 16
-    friction: {sign: smooth, width: 1e-5}
+    friction: {sign: smooth, width: 1e-7}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
@@ -22,7 +22,7 @@ scenes:
     dissipation: {d: [30, 3, 0], beta: 100}
     initial: {kind: pseudosteady, theta_deg: 20, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0}
     t_end: 8
-    friction: {sign: smooth, width: 1e-5}
+    friction: {sign: smooth, width: 1e-7}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
@@ -34,7 +34,7 @@ scenes:
     dissipation: {d: [15, 1.5, 0], beta: 100}
     initial: {kind: axis_spin, theta_deg: 20, omega: -1.5, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0}
     t_end: 16
-    friction: {sign: smooth, width: 1e-5}
+    friction: {sign: smooth, width: 1e-7}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
@@ -46,7 +46,7 @@ scenes:
     dissipation: {d: [0, 0, 0], beta: 0}
     initial: {kind: pseudosteady, theta_deg: 20, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0}
     t_end: 10
-    friction: {sign: smooth, width: 1e-5}
+    friction: {sign: smooth, width: 1e-7}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]

@@ -19,7 +19,7 @@ error-vs-evaluations are the SciML-style work-precision diagram.
   runs (more for runs of a few ms, see :func:`run_ours`).
 * **scipy**: ``solve_ivp`` with RK45, DOP853, Radau and LSODA, driven by the same compiled
   ``pipeline.physics.rhs`` wrapped as ``f(t, y)`` (allocating its output), the same
-  per-component ``atol = rtol * tolerance_scales``, the same start, outputs at the same
+  per-component ``atol`` (:func:`pipeline.simulation.absolute_tolerance`), the same start, outputs at the same
   sample times (``t_eval``) and the theta_min stop as a terminal event. Radau and LSODA
   estimate their Jacobians themselves. Time = wall time of the ``solve_ivp`` call, median of
   up to ``repeats`` runs (fewer for slow runs, see :func:`scipy_repeats`); RHS evaluations are
@@ -70,8 +70,8 @@ from .physics import parameters as P
 from .physics import switching
 from .physics.dynamics import events as _disk_events, friction_switch, holding_ratio, motion as _motion
 from .scene import Scene, scene_from_dict
-from .simulation import (STEPS_PER_CHUNK, ChatterGuard, budget_checks, default_sample_rate, initial_state,
-                         integrate_disk, sample_signals, simulate, tolerance_scales)
+from .simulation import (STEPS_PER_CHUNK, ChatterGuard, absolute_tolerance, budget_checks, default_sample_rate,
+                         initial_state, integrate_disk, sample_signals, simulate)
 
 PAPER_DISK = {"E": 193e9, "rho": 7860, "nu": 0.30, "R": 0.5, "c": 0.01}
 _PSEUDOSTEADY_START = {"kind": "pseudosteady", "theta_deg": 20, "b": 0.0, "P": [1.0, 1.0], "phi_deg": 0, "psi_deg": 0}
@@ -257,7 +257,6 @@ class ScipyProblem:
         self.scene = scene
         self.p = physics.parameter_vector(scene)
         self.y0 = initial_state(scene)
-        self.scales = tolerance_scales(scene, self.y0)
         self.fs = sample_rate(scene)
         n = int(math.floor(scene.t_end * self.fs + 1e-9)) + 1
         self.t_eval = np.arange(n) * (1.0 / self.fs)  # the project's sample times k * dt
@@ -316,7 +315,7 @@ class ScipyProblem:
         (summed) and ``segments``. ``self.event_calls`` afterwards holds the calls of the
         event functions.
         """
-        atol = rtol * self.scales
+        atol = absolute_tolerance(self.scene, self.y0, rtol)
         self.calls = self.event_calls = 0
         p, y, t = self.p_run, self.y0.copy(), 0.0
         p[:] = self.p
@@ -669,7 +668,7 @@ def _drive(kernel, scene, rtol):
     fs = sample_rate(scene)
     p = physics.parameter_vector(scene)
     y = initial_state(scene)
-    atol = rtol * tolerance_scales(scene, y)
+    atol = absolute_tolerance(scene, y, rtol)
     n_samples = int(math.floor(scene.t_end * fs + 1e-9)) + 1
     Y = np.empty((n_samples, P.N_STATE))
     stats = np.zeros(rk.N_STATS, dtype=np.int64)

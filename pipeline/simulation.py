@@ -106,8 +106,20 @@ def default_sample_rate(disk):
     return next(m * decade for m in (1, 2, 5, 10) if m * decade >= target)
 
 
-def tolerance_scales(scene, y0):
-    """Scale of each state component: atol = rtol * scale, so errors are relative to it."""
+#: With the smooth friction law, theta' is resolved to this fraction of the tanh's width at
+#: least: the d1 moment changes by O(1) across one width, so an absolute error in theta' of
+#: the width's order would be an O(1) error in the moment (and a knee the step control cannot see).
+KNEE_RESOLUTION = 1e-3
+
+
+def absolute_tolerance(scene, y0, rtol):
+    """Per-component atol (state units) of a run at ``rtol``.
+
+    ``rtol`` times each component's scale (R for x1, y1; 1 rad for the angles; the static
+    sag m g / K_w for w1; the larger of sqrt(g / R) and the starting rates for the rates),
+    so errors are relative to each signal's size; with the smooth friction law and d1 > 0
+    the atol of theta' is at most ``KNEE_RESOLUTION`` x width.
+    """
     disk = scene.disk
     sag = disk.mass * scene.g / disk.stiffness  # static bending under the weight, m
     omega_n = math.sqrt(disk.stiffness / (disk.mass / 6.0))
@@ -119,7 +131,10 @@ def tolerance_scales(scene, y0):
     scales[[P.PHIDOT, P.THETADOT, P.PSIDOT]] = rate
     scales[P.W1DOT] = omega_n * sag
     scales[P.DISSIPATED] = disk.mass * scene.g * disk.R
-    return scales
+    atol = rtol * scales
+    if scene.friction.sign == "smooth" and scene.dissipation.d[0] > 0.0:
+        atol[P.THETADOT] = min(atol[P.THETADOT], KNEE_RESOLUTION * scene.friction.width)
+    return atol
 
 
 def simulate(scene, *, fs=None, progress=None):
@@ -144,7 +159,7 @@ def simulate(scene, *, fs=None, progress=None):
     p = physics.parameter_vector(scene)
     y = initial_state(scene)
     rtol = scene.solver.rtol
-    atol = rtol * tolerance_scales(scene, y)
+    atol = absolute_tolerance(scene, y, rtol)
     n_samples = int(math.floor(scene.t_end * fs + 1e-9)) + 1
     Y = np.empty((n_samples, P.N_STATE))
     stats = np.zeros(rk.N_STATS, dtype=np.int64)

@@ -13,6 +13,8 @@ Sections (every run is bounded by ``solver.max_steps``, so none can hang):
   largest of the three. ``friction_law_converged_width[tol]`` is the largest width w such
   that every further refinement tested changes the answer by less than tol (so the answer
   at w is within ~tol of the finest width tested); null when no tested width gets there.
+  ``to_exact`` is each width's distance (same measure) from the exact law at rtol 1e-13, the
+  limit the widths converge to (``friction_law_settings.exact`` records that run).
 * **tolerance** -- ``solver.rtol`` swept on a smooth-friction variant (width 0.1 rad/s,
   8 s) against a reference at rtol 1e-13; error = the largest over theta, phi', w1, Fz of
   max |x - x_ref| / max |x_ref|. ``tolerance_order`` is the least-squares slope of
@@ -61,6 +63,7 @@ import numpy as np
 from . import physics
 from .analysis.measure import measure
 from .io import atomic_path, write_json
+from .physics.friction import DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH
 from .scene import PAPER_SCENE as PAPER_BASE
 from .scene import SceneError, scene_from_dict
 from .simulation import budget_checks, default_sample_rate, simulate
@@ -70,8 +73,8 @@ from .simulation import budget_checks, default_sample_rate, simulate
 PAPER_SCENE = {
     **copy.deepcopy(PAPER_BASE),
     "model": "flexible",
-    "friction": {"sign": "smooth", "width": 1e-5},
-    "solver": {"rtol": 1e-10, "fs": None, "theta_min_deg": 1.0, "max_steps": 20_000_000},
+    "friction": {"sign": "smooth", "width": DEFAULT_SIGN_WIDTH},
+    "solver": {"rtol": 1e-10, "fs": None, "theta_min_deg": 1.0, "max_steps": 20_000_000, "method": "auto"},
 }
 PAPER_MASS = 7860 * 0.01 * math.pi * 0.5 ** 2      # kg
 PAPER_MGR = PAPER_MASS * 9.81 * 0.5                # N m, scale of the dissipative moments
@@ -89,7 +92,7 @@ PAPER_VARIANTS = {
 FRICTION_SIGNALS = ("theta", "phidot", "Fz")
 TOLERANCE_SIGNALS = ("theta", "phidot", "w1", "Fz")
 CONVERGENCE_LEVELS = (1e-3, 1e-6)
-FULL_WIDTHS = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7)
+FULL_WIDTHS = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
 QUICK_WIDTHS = (1e-1, 1e-2, 1e-3)
 FULL_RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
 QUICK_RTOLS = (1e-5, 1e-8)
@@ -97,7 +100,7 @@ REF_RTOL = 1e-13
 FULL_E = (1e8, 3e8, 1e9, 3e9, 1e10, 3e10, 1e11, 193e9, 3e11, 1e12)
 QUICK_E = (1e9, 1e11)
 MODELS = ("flexible", "quasistatic", "rigid")
-STIFFNESS_WIDTHS = (1e-5, 0.1)   # the paper's friction law, and a smooth one
+STIFFNESS_WIDTHS = (DEFAULT_SIGN_WIDTH, 0.1)   # the default sharp law, and a smooth one
 HANDOVER_ERROR = 1e-3
 FUZZ_FS_CAP = 5000.0
 FUZZ_MAX_STEPS = 400_000
@@ -155,13 +158,15 @@ def friction_law_section(*, quick=False, progress=None):
     say = _say(progress)
     widths = QUICK_WIDTHS if quick else FULL_WIDTHS
     t_end = 4.0 if quick else 16.0
+    limit = simulate(paper_scene(t_end=t_end, friction={"sign": "exact"}, solver={"rtol": REF_RTOL}))
     rows, previous = [], None
     for width in widths:
         scene = paper_scene(t_end=t_end, friction={"width": width})
         traj = simulate(scene)
         row = {"width": width, "max_rel_change": None, "per_signal": None, "steps": traj.stats["steps"],
-               "rhs_evaluations": traj.stats["rhs_evaluations"], "run_s": traj.stats["run_s"],
-               "stop_reason": traj.stop_reason, "t_stop": traj.t_stop}
+               "rhs_evaluations": traj.stats["rhs_evaluations"], "implicit_steps": traj.stats["implicit_steps"],
+               "run_s": traj.stats["run_s"], "stop_reason": traj.stop_reason, "t_stop": traj.t_stop,
+               "to_exact": rel_distance(traj.signals, limit.signals, FRICTION_SIGNALS)}
         if previous is not None:
             per = rel_distance(previous.signals, traj.signals, FRICTION_SIGNALS)
             row["per_signal"] = per
@@ -169,9 +174,13 @@ def friction_law_section(*, quick=False, progress=None):
         rows.append(row)
         previous = traj
         say(f"friction law: width {width:g} rad/s: {row['steps']} steps, {row['run_s']:.2f} s, change "
-            f"{'-' if row['max_rel_change'] is None else format(row['max_rel_change'], '.2e')}")
+            f"{'-' if row['max_rel_change'] is None else format(row['max_rel_change'], '.2e')}, theta from the "
+            f"exact law {row['to_exact']['theta']:.1e}")
+    exact = {"rtol": REF_RTOL, "steps": limit.stats["steps"], "run_s": limit.stats["run_s"],
+             "friction_segments": limit.stats["friction_segments"], "stop_reason": limit.stop_reason,
+             "t_stop": limit.t_stop}
     return {"t_end": t_end, "signals": list(FRICTION_SIGNALS), "rows": rows,
-            "converged_width": converged_widths(rows)}
+            "converged_width": converged_widths(rows), "exact": exact}
 
 
 def converged_widths(rows, levels=CONVERGENCE_LEVELS):
@@ -405,7 +414,7 @@ def fuzz_scene(seed, index):
         "dissipation": {"d": d, "beta": beta},
         "initial": initial,
         "t_end": float(rng.uniform(0.5, 3.0)),
-        "friction": {"sign": "smooth", "width": 1e-5},
+        "friction": {"sign": "smooth", "width": DEFAULT_SIGN_WIDTH},
         "solver": {"rtol": 1e-10, "fs": None, "theta_min_deg": 1.0, "max_steps": FUZZ_MAX_STEPS},
     }
 
@@ -577,16 +586,20 @@ def plot_friction(section, path):
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     rows = [r for r in section["rows"] if r["per_signal"]]
-    for name in section["signals"]:
-        ax.loglog([r["width"] for r in rows], [max(r["per_signal"][name], 1e-17) for r in rows], "o-", label=name)
+    for i, name in enumerate(section["signals"]):
+        color = f"C{i}"
+        ax.loglog([r["width"] for r in rows], [max(r["per_signal"][name], 1e-17) for r in rows], "o-",
+                  color=color, label=f"{name}: change from the previous width")
+        ax.loglog([r["width"] for r in section["rows"]], [max(r["to_exact"][name], 1e-17) for r in section["rows"]],
+                  "s--", color=color, ms=3, lw=0.9, label=f"{name}: distance to the exact law")
     for level in CONVERGENCE_LEVELS:
         ax.axhline(level, color="0.6", ls=":", lw=0.8)
     ax.invert_xaxis()
-    ax.set_xlabel("sgn() width (rad/s); change measured from the previous, coarser width")
+    ax.set_xlabel("sgn() width (rad/s)")
     ax.set_ylabel("max |a - b| / max |b|")
     ax.set_title(f"Friction law convergence (pseudosteady, {section['t_end']:g} s)")
     ax.grid(True, which="major", alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=7)
     _save(fig, path)
 
 
@@ -818,7 +831,8 @@ def run_stress(*, out_dir="reports/stress", quick=False, n_fuzz=200, seed=0, pro
         "friction_law_converged_width": friction["converged_width"],
         "friction_law_settings": {"t_end": friction["t_end"], "signals": friction["signals"],
                                   "max_rel_change": "per signal max|a-b|/max|b| between this width (b) and the "
-                                                    "previous, coarser one (a), over the common samples"},
+                                                    "previous, coarser one (a), over the common samples",
+                                  "to_exact": "the same measure against the exact law (b)", "exact": friction["exact"]},
         "tolerance": tolerance["rows"],
         "tolerance_order": tolerance["order"],
         "tolerance_settings": {k: tolerance[k] for k in ("t_end", "friction_width", "reference", "signals",

@@ -5,6 +5,7 @@ import math
 import pytest
 
 from pipeline import stress
+from pipeline.physics.friction import DEFAULT_WIDTH
 from pipeline.scene import scene_from_dict
 
 
@@ -60,6 +61,9 @@ def test_friction_law_changes_shrink_with_the_width(quick_stress):
     assert rows[0]["max_rel_change"] is None
     changes = [r["max_rel_change"] for r in rows[1:]]
     assert len(changes) >= 2 and all(b < a for a, b in zip(changes, changes[1:])), changes
+    # the widths converge to the exact law, about linearly in the width
+    to_exact = [r["to_exact"]["theta"] for r in rows]
+    assert all(b < a / 3 for a, b in zip(to_exact, to_exact[1:])), to_exact
 
 
 def test_tolerance_errors_fall(quick_stress):
@@ -72,7 +76,7 @@ def test_tolerance_errors_fall(quick_stress):
 def test_stiffness_rigid_models_approach_flexible_as_E_grows(quick_stress):
     section = quick_stress[0]["stiffness"]
     rows = section["rows"]
-    assert set(section["widths"]) == {1e-5, 0.1} and "handover_motion" in section
+    assert set(section["widths"]) == {DEFAULT_WIDTH, 0.1} and "handover_motion" in section
     for width in section["widths"]:
         rigid = sorted((r for r in rows if r["model"] == "rigid" and r["width"] == width), key=lambda r: r["E"])
         assert len(rigid) == 2 and rigid[1]["error_motion"] < rigid[0]["error_motion"] / 10
