@@ -22,7 +22,7 @@ error-vs-evaluations are the SciML-style work-precision diagram.
   per-component ``atol`` (:func:`pipeline.simulation.absolute_tolerance`), the same start, outputs at the same
   sample times (``t_eval``) and the theta_min stop as a terminal event. Radau and LSODA
   estimate their Jacobians themselves. Time = wall time of the ``solve_ivp`` call, median of
-  up to ``repeats`` runs (fewer for slow runs, see :func:`scipy_repeats`); RHS evaluations are
+  up to ``repeats`` runs (fewer for slow runs, see :func:`run_repeats`); RHS evaluations are
   counted in the wrapper, so they include the Jacobian's finite differences.
 * **Error** of a run: for each of theta, phi', w1 and Fz (recomputed from the sampled states
   by :func:`pipeline.simulation.sample_signals`), max over the samples both runs hold of
@@ -115,7 +115,7 @@ QUICK_RADAU_CHECK_RTOL = 1e-11
 #: A run must hold this fraction of the reference's samples to be scored as valid.
 MIN_SPAN = 0.99
 #: Skip a method's remaining (tighter) tolerances once one of its runs took longer, s.
-SCIPY_CAP_S = 60.0
+SCIPY_CAP_S = 30.0
 QUICK_SCIPY_CAP_S = 10.0
 QUICK_T_END = 0.5
 
@@ -220,15 +220,18 @@ def run_ours(scene, rtol, *, repeats=5, method=None):
     ``method`` overrides the scene's ``solver.method`` (None keeps it).
 
     Runs shorter than :data:`OURS_MIN_TOTAL_S` in total are repeated further (up to
-    :data:`OURS_MAX_RUNS`), because a 5 ms run's median of 5 is at the mercy of the machine.
+    :data:`OURS_MAX_RUNS`), because a 5 ms run's median of 5 is at the mercy of the machine;
+    slow ones less (:func:`run_repeats`).
     ``row``: ``tolerance``, ``seconds`` (median ``run_s``), ``seconds_min``, ``seconds_all``,
     ``rhs_evals``, ``steps``, ``rejected_steps``, ``runs``, ``t_stop_s``, ``stop_reason``.
     """
     scene = with_rtol(scene, rtol)
     if method is not None:
         scene = dataclasses.replace(scene, solver=dataclasses.replace(scene.solver, method=method))
-    times, traj = [], None
-    while len(times) < max(1, repeats) or (sum(times) < OURS_MIN_TOTAL_S and len(times) < OURS_MAX_RUNS):
+    traj = simulate(scene)
+    times = [traj.stats["run_s"]]
+    runs = run_repeats(times[0], repeats)
+    while len(times) < runs or (sum(times) < OURS_MIN_TOTAL_S and len(times) < OURS_MAX_RUNS):
         traj = simulate(scene)
         times.append(traj.stats["run_s"])
     row = {
@@ -312,7 +315,7 @@ class ScipyProblem:
 
         ``sol`` has ``t``, ``y`` (the samples, joined over the segments), ``status`` (1: the
         theta_min stop, 0: t_end, -1: failure), ``message``, ``nfev``, ``njev``, ``nlu``
-        (summed) and ``segments``. ``self.event_calls`` afterwards holds the calls of the
+        (summed), ``segments`` and ``pieces`` (for :func:`sample_signals`). ``self.event_calls`` afterwards holds the calls of the
         event functions.
         """
         atol = absolute_tolerance(self.scene, self.y0, rtol)
@@ -325,6 +328,7 @@ class ScipyProblem:
             warnings.simplefilter("always")
             tick = time.perf_counter()
             switching.start(y, p)
+            pieces = [(0, p.copy())]
             while True:
                 t_eval = self.t_eval[np.searchsorted(self.t_eval, t):]
                 seg = solve_ivp(self.f, (t, self.scene.t_end), y, method=method, t_eval=t_eval, rtol=rtol,
@@ -341,21 +345,23 @@ class ScipyProblem:
                 keep = ts[-1] < t  # the sample at the switch, if any, starts the next segment
                 ts[-1], ys[-1] = ts[-1][keep], ys[-1][:, keep]
                 switching.switch(self.switch_terms[hit[0] - 1], y, p)
+                pieces.append((sum(len(x) for x in ts), p.copy()))
                 if chatter.switched(t):
                     status, message = -1, "friction_chatter"
                     break
             seconds = time.perf_counter() - tick
         sol = types.SimpleNamespace(t=np.concatenate(ts), y=np.concatenate(ys, axis=1), status=status,
-                                    message=message, segments=len(ts), **counts)
+                                    message=message, segments=len(ts), pieces=pieces, **counts)
         return sol, seconds, self.calls, len(caught)
 
     def signals(self, sol):
         Y = np.ascontiguousarray(sol.y.T)
-        return sample_signals(Y, self.p, self.fs)
+        return sample_signals(Y, self.p, self.fs, pieces=sol.pieces)
 
 
-def scipy_repeats(first_s, repeats):
-    """Runs of a scipy configuration: all ``repeats`` when fast, 3 under 3 s, 1 beyond."""
+def run_repeats(first_s, repeats):
+    """Runs of a configuration whose first run took ``first_s``: all ``repeats`` when fast,
+    3 under 3 s, 1 beyond."""
     if first_s < 0.5:
         return max(1, repeats)
     if first_s < 3.0:
@@ -375,7 +381,7 @@ def run_scipy(problem, method, rtol, *, repeats=5):
     """Run ``solve_ivp(method)`` at ``rtol``; return ``(row, signals)`` (row as :func:`run_ours`)."""
     sol, first, calls, n_warn = problem.solve(method, rtol)
     times = [first]
-    for _ in range(scipy_repeats(first, repeats) - 1):
+    for _ in range(run_repeats(first, repeats) - 1):
         times.append(problem.solve(method, rtol)[1])
     row = {
         "tolerance": float(rtol), "seconds": statistics.median(times), "seconds_min": min(times),
@@ -517,8 +523,8 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
                 row, sig = run_ours(scene, rtol, repeats=repeats, method=PROJECT_METHODS[method])
             else:
                 row, sig = run_scipy(problem, method, rtol, repeats=repeats)
-                if max(row["seconds_all"]) > cap:
-                    slow = max(row["seconds_all"])
+            if max(row["seconds_all"]) > cap:
+                slow = max(row["seconds_all"])
             rows.append(_score(row, sig, ref))
             say(f"{scene.name}: {method:6s} rtol {rtol:.1e}: error {row['error']:.2e}, {row['seconds']:.4f} s, "
                 f"{row['rhs_evals']} RHS evaluations{'' if row['valid'] else ' (INVALID: ' + row['stop_reason'] + ')'}")
@@ -900,8 +906,8 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
         the scipy method names); default :data:`FULL_TOLERANCES` (:data:`QUICK_TOLERANCES`
         with ``quick``).
     repeats : int
-        Timed runs per configuration (the median is reported; slow scipy runs are
-        repeated less, see :func:`scipy_repeats`).
+        Timed runs per configuration (the median is reported; slow runs are
+        repeated less, see :func:`run_repeats`).
     quick : bool
         A tiny version for tests: t_end cut to 0.5 s, 3 tolerances, at most 2 repeats,
         no cold-compile measurement.
@@ -951,7 +957,7 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
         say(f"{name}: t_end {scene.t_end:g} s")
         result["scenes"][name] = bench_scene(scene, tolerances=grid, repeats=repeats, quick=quick, progress=progress)
 
-    mem_scene = chosen.get("pseudosteady") or next(iter(chosen.values()))
+    mem_scene = chosen.get("smooth") or next(iter(chosen.values()))  # scipy's explicit methods finish there
     say("memory check")
     result["memory"] = memory_check(mem_scene)
     lin_scene = chosen.get("smooth") or next(iter(chosen.values()))

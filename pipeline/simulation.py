@@ -172,6 +172,7 @@ def simulate(scene, *, fs=None, progress=None):
     t, h, k, status, reason = 0.0, 0.0, 0, rk.PAUSED, None
     switching.start(y, p)
     segments = {"stick": 0, "slip": 0, "flip": 0}
+    pieces = [(0, p.copy())]  # (first sample, parameters) of each friction segment
     chatter = ChatterGuard()
     tick = time.perf_counter()
     while reason is None:
@@ -182,6 +183,7 @@ def simulate(scene, *, fs=None, progress=None):
         status, t, h, k = integrate_disk(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, budget, stats, mode)
         if status >= rk.EVENT0 + physics.STOP_EVENTS:  # a friction term switches: next segment
             segments[switching.switch(status - rk.EVENT0 - physics.STOP_EVENTS, y, p)] += 1
+            pieces.append((k, p.copy()))
             if chatter.switched(t):
                 reason = "friction_chatter"
         elif status >= rk.EVENT0:
@@ -192,16 +194,25 @@ def simulate(scene, *, fs=None, progress=None):
             progress(t, scene.t_end)
     run_s = time.perf_counter() - tick
 
-    signals = sample_signals(Y[:k], p, fs)
+    signals = sample_signals(Y[:k], p, fs, pieces=pieces)
     stats_out = dict(zip(rk.STATS, stats.tolist()), compile_s=compile_s, run_s=run_s, rtol=rtol,
                      atol=atol.tolist(), method=scene.solver.method, friction_segments=segments)
     return Trajectory(signals=signals, fs=fs, stop_reason=reason, t_stop=float(t), final_state=y,
                       stats=stats_out, checks=budget_checks(signals, p))
 
 
-def sample_signals(Y, p, fs):
-    """The named signals of :class:`Trajectory` from sampled states ``Y`` (n, 11)."""
-    obs = physics.observe(Y, p)
+def sample_signals(Y, p, fs, *, pieces=None):
+    """The named signals of :class:`Trajectory` from sampled states ``Y`` (n, 11).
+
+    ``pieces`` lists ``(k, p_k)``, ascending in k: samples from k on were integrated with
+    the parameters ``p_k`` (the exact friction law's signs change from segment to segment,
+    and the reaction force with them). Default: every sample with ``p``.
+    """
+    pieces = pieces or [(0, p)]
+    obs = np.empty((Y.shape[0], 8))
+    for (k0, p_k), (k1, _) in zip(pieces, pieces[1:] + [(Y.shape[0], None)]):
+        if k1 > k0:
+            obs[k0:k1] = physics.observe(Y[k0:k1], p_k)
     s = {"t": np.arange(Y.shape[0]) / fs}
     for name, col in (("x1", P.X1), ("y1", P.Y1), ("phi", P.PHI), ("theta", P.THETA), ("psi", P.PSI),
                       ("w1", P.W1), ("phidot", P.PHIDOT), ("thetadot", P.THETADOT), ("psidot", P.PSIDOT),

@@ -138,6 +138,17 @@ def test_exact_friction_law_is_the_limit_of_the_smooth_one():
     assert errors[0] > 5 * errors[1] > 25 * errors[2] and errors[2] < 1e-4
 
 
+def test_exact_law_reaction_force_takes_each_segments_signs():
+    """Fz of every sample comes from the friction signs of its own segment: it then follows a
+    narrow smooth law to 1e-4 (the last segment's signs applied everywhere were 6e-3 off)."""
+    exact = simulate(make_scene(t_end=3.0, friction={"sign": "exact"}))
+    smooth = simulate(make_scene(t_end=3.0, friction={"width": 1e-7}))
+    assert sum(exact.stats["friction_segments"].values()) > 10
+    t, fz, fz_smooth = exact.signals["t"], exact.signals["Fz"], smooth.signals["Fz"]
+    settled = t >= 0.1  # after the stick-slip flurry of the unbent start (1e-3 apart there)
+    assert np.max(np.abs(fz - fz_smooth)[settled]) < 3e-4 * np.max(np.abs(fz))
+
+
 def test_exact_law_names_a_sliding_mode_it_cannot_follow():
     # A large d3 holds omega . a3 = phi' + psi' cos(theta) at 0 (pivoting stops): a sliding
     # mode of a term that the exact law only switches; the run ends with a named reason.

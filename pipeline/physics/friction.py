@@ -19,20 +19,21 @@ grow below 1e-5 because the integrator switches to Rodas5P where theta' sits in 
 ====== ======== ======== ======== ======== ========  ======= ===============
 width   theta    phi'     psi'     w1       Fz (*)    steps   RHS evaluations
 ====== ======== ======== ======== ======== ========  ======= ===============
-1e-2    7.4e-3   3.4e-2   3.3e-2   9.1e-2   2.3e-2    3,327   5.0e4
-1e-3    9.0e-4   6.0e-3   5.9e-3   4.8e-2   7.3e-3    5,371   9.2e4
-1e-4    7.4e-5   6.3e-4   6.3e-4   1.2e-2   5.1e-3    11,236  1.7e5
-1e-5    6.3e-6   8.8e-5   8.7e-5   1.1e-3   5.8e-3    14,024  2.2e5
-1e-6    6.3e-7   1.2e-5   1.2e-5   1.2e-4   5.9e-3    13,271  2.1e5
-1e-7    6.4e-8   1.5e-6   1.5e-6   1.3e-5   5.9e-3    12,805  2.1e5
-1e-8    6.6e-9   1.9e-7   1.9e-7   1.4e-6   5.9e-3    13,278  2.2e5
-1e-9    7.0e-10  2.3e-8   2.3e-8   1.5e-7   5.9e-3    15,133  2.8e5
+1e-2    7.4e-3   3.4e-2   3.3e-2   9.1e-2   8.0e-2    3,327   5.0e4
+1e-3    9.0e-4   6.0e-3   5.9e-3   4.8e-2   4.8e-2    5,371   9.2e4
+1e-4    7.4e-5   6.3e-4   6.3e-4   1.2e-2   1.2e-2    11,236  1.7e5
+1e-5    6.3e-6   8.8e-5   8.7e-5   1.1e-3   4.4e-3    14,024  2.2e5
+1e-6    6.3e-7   1.2e-5   1.2e-5   1.2e-4   9.1e-4    13,271  2.1e5
+1e-7    6.4e-8   1.5e-6   1.5e-6   1.3e-5   2.4e-5    12,805  2.1e5
+1e-8    6.6e-9   1.9e-7   1.9e-7   1.4e-6   1.2e-5    13,278  2.2e5
+1e-9    7.0e-10  2.3e-8   2.3e-8   1.5e-7   2.1e-5    15,133  2.8e5
 ====== ======== ======== ======== ======== ========  ======= ===============
 
-(*) after the first second; Fz of the exact law jumps at every stick, which no continuous
-law follows in the max norm, so its distance stops at ~6e-3 (7e-2 over the whole run, in
-the stick-slip of the unbent start). The default 1e-7 rad/s puts theta, phi', psi' and w1
-within 2e-5 of the sgn limit at the cost of a width of 1e-5, with theta' resolved to 1e-3
+(*) from t = 10 ms on: the exact law starts stuck (theta' = 0 held), the smooth law gets
+there within a few 1/lambda (3.6e-2 over the whole run, at t = 0). Below 1e-7 the Fz
+distance stops falling: it is the smooth run's own Fz error at rtol 1e-10 (Fz moves with
+theta' / width where theta' sticks). The default 1e-7 rad/s puts theta, phi', psi', w1 and
+Fz within 3e-5 of the sgn limit at the cost of a width of 1e-5, with theta' resolved to 1e-3
 of the width (:data:`pipeline.simulation.KNEE_RESOLUTION`).
 """
 import math
