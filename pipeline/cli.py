@@ -300,7 +300,7 @@ def build_parser():
     stress = sub.add_parser("stress", help="stability study: friction law, tolerance, long runs, stiffness, fuzz",
                             description="Friction-law and tolerance convergence, a 100 s conservative run, the end "
                                         "of the paper's motions, stiffness across fidelity levels and a fuzz of "
-                                        "random scenes; writes OUT/summary.json, plots and OUT/index.html (~2 min).")
+                                        "random scenes; writes OUT/summary.json, plots and OUT/index.html (~70 s).")
     stress.add_argument("-o", "--output", default="reports/stress", metavar="DIR",
                         help="output folder (default: reports/stress)")
     stress.add_argument("--quick", action="store_true", help="a tiny version (seconds), for a smoke test")

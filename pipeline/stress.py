@@ -541,8 +541,8 @@ def summarize_fuzz(records, *, seed=0, wall_s=None):
         "stop_examples": examples,
         "max_steps_median_stick_fraction": float(np.median([r["stick_fraction"] for r in capped])) if capped else None,
         "max_steps_note": ("stick_fraction = share of the samples with |theta'| < friction.width, where "
-                           "d1 tanh(theta'/width) is stiff (time scale ~ (m R^2/4) width / d1) and the explicit "
-                           "integrator's step is stability-limited"),
+                           "d1 tanh(theta'/width) is stiff (time scale ~ (m R^2/4) width / d1) and the integrator "
+                           "runs Rodas5P"),
         "seed": seed,
         "fs_cap": FUZZ_FS_CAP,
         "max_steps": FUZZ_MAX_STEPS,
