@@ -290,7 +290,7 @@ def build_parser():
     ben = sub.add_parser("bench", help="work-precision benchmark against scipy's solve_ivp on the same RHS",
                          description="Tolerance sweeps of the project's integrator and of scipy's solve_ivp "
                                      "(RK45, DOP853, Radau, LSODA) on the same compiled right-hand side, against "
-                                     "a tight reference; writes OUT/work_precision.json and .png (~11 min).")
+                                     "a tight reference; writes OUT/work_precision.json and .png (~23 min).")
     ben.add_argument("-o", "--output", default="reports/bench", metavar="DIR",
                      help="output folder (default: reports/bench)")
     ben.add_argument("--quick", action="store_true", help="a tiny version (seconds), for a smoke test")
