@@ -1,4 +1,4 @@
-"""Work-precision benchmark: the project's compiled DOP853 loop against scipy's ``solve_ivp``.
+"""Work-precision benchmark: the project's compiled loop against scipy's ``solve_ivp``.
 
 For each benchmark scene, every method is run over a sweep of relative tolerances; each
 run is scored by its **error** against a reference solution and its **cost** (median wall
@@ -7,20 +7,24 @@ error-vs-evaluations are the SciML-style work-precision diagram.
 
 * **Scenes** (:data:`BENCH_SCENES`): the paper's pseudosteady scene (16 s requested; it
   stops at theta = 1 deg, ~15.23 s), the paper's nonsteady scene (axis spin omega = -1.5,
-  d = [15, 1.5, 0], 16 s) and a smooth-friction scene (pseudosteady start, friction width
-  0.1 rad/s, 8 s).
+  d = [15, 1.5, 0], 16 s), a smooth-friction scene (pseudosteady start, friction width
+  0.1 rad/s, 8 s) and the paper's pseudosteady scene under the exact friction law (scipy
+  then runs the same chain of friction segments, see :class:`ScipyProblem`).
 * **Reference**: the project's integrator at rtol :data:`REF_RTOL` (1e-13), checked against
   scipy's Radau (an independent, implicit method) at tight tolerance on the same right-hand
   side; the largest difference between the two is the reference's error estimate. Two more
   checks are recorded: the project's own run at rtol 3e-14 (self-convergence) and scipy's
   DOP853 at 1e-13 (same tableau, independent implementation).
-* **Project**: :func:`pipeline.simulation.simulate` with ``solver.rtol`` swept; time =
+* **Project**: :func:`pipeline.simulation.simulate` with ``solver.rtol`` swept, as the scene
+  asks (``ours``: ``solver.method`` auto) and held to DOP853 (``ours_dop853``: what the
+  switch to Rodas5P buys, ``speedup_vs_dop853_only``); time =
   ``stats["run_s"]`` (the kernel is compiled or loaded before timing), median of ``repeats``
   runs (more for runs of a few ms, see :func:`run_ours`).
 * **scipy**: ``solve_ivp`` with RK45, DOP853, Radau and LSODA, driven by the same compiled
   ``pipeline.physics.rhs`` wrapped as ``f(t, y)`` (allocating its output), the same
-  per-component ``atol`` (:func:`pipeline.simulation.absolute_tolerance`), the same start, outputs at the same
-  sample times (``t_eval``) and the theta_min stop as a terminal event. Radau and LSODA
+  per-component ``atol`` (:func:`pipeline.simulation.absolute_tolerance`), the same start,
+  outputs at the same sample times (``t_eval``) and the theta_min stop as a terminal event
+  (with the exact law, the switch events too). Radau and LSODA
   estimate their Jacobians themselves. Time = wall time of the ``solve_ivp`` call, median of
   up to ``repeats`` runs (fewer for slow runs, see :func:`run_repeats`); RHS evaluations are
   counted in the wrapper, so they include the Jacobian's finite differences.
@@ -948,8 +952,10 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
                          "Jacobians (events not counted for either)",
             "speedup": "fastest scipy method's cost at the error over ours, both interpolated log-log along "
                        "their Pareto fronts; null where a method does not reach the error",
-            "scipy_events": "theta_min (terminal), as the project's stop; the project's lift-off check is not "
-                            "replicated (no benchmark scene lifts off: see each reference's stop_reason)",
+            "scipy_events": "theta_min (terminal), as the project's stop, and with the exact friction law the "
+                            "switch events of the active terms (one solve_ivp call per segment); the project's "
+                            "lift-off check is not replicated (no benchmark scene lifts off: see each "
+                            "reference's stop_reason)",
         },
         "scenes": {},
     }
