@@ -230,6 +230,12 @@ def _run_dir_options(parser, settings, *, made_by):
     _params_option(parser)
 
 
+def _study_options(parser, folder):
+    """-o/--output (default ``folder``) and --quick, shared by the bench and stress studies."""
+    parser.add_argument("-o", "--output", default=folder, metavar="DIR", help=f"output folder (default: {folder})")
+    parser.add_argument("--quick", action="store_true", help="a tiny version (seconds), for a smoke test")
+
+
 def _quiet_option(parser):
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
@@ -291,9 +297,7 @@ def build_parser():
                          description="Tolerance sweeps of the project's integrator and of scipy's solve_ivp "
                                      "(RK45, DOP853, Radau, LSODA) on the same compiled right-hand side, against "
                                      "a tight reference; writes OUT/work_precision.json and .png (~23 min).")
-    ben.add_argument("-o", "--output", default="reports/bench", metavar="DIR",
-                     help="output folder (default: reports/bench)")
-    ben.add_argument("--quick", action="store_true", help="a tiny version (seconds), for a smoke test")
+    _study_options(ben, "reports/bench")
     ben.add_argument("--repeats", type=int, default=5, metavar="N", help="timed runs per point (default 5)")
     ben.set_defaults(func=cmd_bench)
 
@@ -301,9 +305,7 @@ def build_parser():
                             description="Friction-law and tolerance convergence, a 100 s conservative run, the end "
                                         "of the paper's motions, stiffness across fidelity levels and a fuzz of "
                                         "random scenes; writes OUT/summary.json, plots and OUT/index.html (~70 s).")
-    stress.add_argument("-o", "--output", default="reports/stress", metavar="DIR",
-                        help="output folder (default: reports/stress)")
-    stress.add_argument("--quick", action="store_true", help="a tiny version (seconds), for a smoke test")
+    _study_options(stress, "reports/stress")
     stress.add_argument("--fuzz", type=int, default=200, metavar="N", help="random scenes (default 200)")
     stress.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the fuzz (default 0)")
     stress.set_defaults(func=cmd_stress)

@@ -190,12 +190,7 @@ class Track:
 
 
 def _check_signal(x, fs) -> tuple[np.ndarray, float]:
-    try:
-        fs = float(fs)
-    except (TypeError, ValueError):
-        raise ValueError(f"fs: {fs!r} is not a number; pass the sample rate in Hz") from None
-    if not math.isfinite(fs) or fs <= 0:
-        raise ValueError(f"fs: {fs!r} Hz is not a positive finite sample rate; pass the sample rate in Hz")
+    fs = _check_positive("fs", fs, "pass the sample rate in Hz")
     x = np.asarray(x)
     if np.iscomplexobj(x):
         raise ValueError("x: complex samples are not supported; pass a real signal (e.g. x.real)")
