@@ -268,7 +268,6 @@ class ScipyProblem:
         n = int(math.floor(scene.t_end * self.fs + 1e-9)) + 1
         self.t_eval = np.arange(n) * (1.0 / self.fs)  # the project's sample times k * dt
         self.calls = self.event_calls = 0
-        self.segments = 0
         rhs, p = physics.rhs, self.p.copy()  # p: this run's parameters (switching changes its signs)
         self.p_run = p
 
@@ -295,7 +294,7 @@ class ScipyProblem:
 
         theta_event.terminal = True
         theta_event.direction = -1.0
-        self.f, self.event = f, theta_event
+        self.f = f
         exact = scene.friction.sign == "exact"
         self.switch_terms = [i for i in range(3) if exact and scene.dissipation.d[i] > 0.0]
         self.events = [theta_event] + [switch_event(i) for i in self.switch_terms]
@@ -319,8 +318,8 @@ class ScipyProblem:
 
         ``sol`` has ``t``, ``y`` (the samples, joined over the segments), ``status`` (1: the
         theta_min stop, 0: t_end, -1: failure), ``message``, ``nfev``, ``njev``, ``nlu``
-        (summed), ``segments`` and ``pieces`` (for :func:`sample_signals`). ``self.event_calls`` afterwards holds the calls of the
-        event functions.
+        (summed), ``segments`` and ``pieces`` (for :func:`sample_signals`).
+        ``self.event_calls`` afterwards holds the calls of the event functions.
         """
         atol = absolute_tolerance(self.scene, self.y0, rtol)
         self.calls = self.event_calls = 0
@@ -332,7 +331,7 @@ class ScipyProblem:
             warnings.simplefilter("always")
             tick = time.perf_counter()
             switching.start(y, p)
-            pieces = [(0, p.copy())]
+            pieces, n_kept = [(0, p.copy())], 0
             while True:
                 t_eval = self.t_eval[np.searchsorted(self.t_eval, t):]
                 seg = solve_ivp(self.f, (t, self.scene.t_end), y, method=method, t_eval=t_eval, rtol=rtol,
@@ -348,8 +347,9 @@ class ScipyProblem:
                 t, y = float(seg.t_events[hit[0]][0]), np.array(seg.y_events[hit[0]][0])
                 keep = ts[-1] < t  # the sample at the switch, if any, starts the next segment
                 ts[-1], ys[-1] = ts[-1][keep], ys[-1][:, keep]
+                n_kept += len(ts[-1])
                 switching.switch(self.switch_terms[hit[0] - 1], y, p)
-                pieces.append((sum(len(x) for x in ts), p.copy()))
+                pieces.append((n_kept, p.copy()))
                 if chatter.switched(t):
                     status, message = -1, "friction_chatter"
                     break
@@ -865,7 +865,8 @@ def summary_lines(result):
             else:
                 flag = "" if d["bound"] is None else f", {d['bound'].split(' (')[0]}"
                 parts.append(f"{key}: {ratio:.1f}x vs {d['fastest_scipy']}{flag}")
-        gain = ", ".join(f"{k}: {'n/a' if v is None else f'{v:.2f}x'}" for k, v in rec["speedup_vs_dop853_only"].items())
+        gain = ", ".join(f"{k}: {'n/a' if v is None else f'{v:.2f}x'}"
+                         for k, v in rec["speedup_vs_dop853_only"].items())
         lines.append(f"{name}: speedup at matched error " + "; ".join(parts)
                      + f" [reference error estimate {rec['reference']['error_estimate']:.1e}]"
                      + f"; auto vs DOP853 only: {gain}")

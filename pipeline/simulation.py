@@ -41,6 +41,7 @@ class ChatterGuard:
         return (len(self.recent) == self.recent.maxlen
                 and self.recent[-1] - self.recent[0] <= CHATTER_SPAN * max(1.0, t))
 
+
 SIGNALS = ("t", "x1", "y1", "z1", "phi", "theta", "psi", "w1", "phidot", "thetadot", "psidot", "w1dot",
            "Fx", "Fy", "Fz", "energy", "dissipated")
 
