@@ -7,10 +7,14 @@ kernel can never be loaded. The folder applies only while the package's compiled
 modules are imported (numba fixes a kernel's cache location when it is decorated), so
 other libraries' kernels (librosa's) keep numba's own cache. ``NUMBA_CACHE_DIR``, when
 set, wins.
+
+Every edit or upgrade of the package so starts a new folder (about 1.5 MB); :func:`prune`
+keeps the :data:`KEEP_FOLDERS` most recently used of them and removes the rest.
 """
 import contextlib
 import hashlib
 import os
+import shutil
 from pathlib import Path
 
 import numba
@@ -27,14 +31,59 @@ def folder():
     return base / "euler-disk" / f"numba-{numba.__version__}-{digest.hexdigest()[:16]}"
 
 
+#: Cache folders of other package versions kept beside the current one (most recently used first).
+KEEP_FOLDERS = 8
+
+
+def prune(current, *, keep=KEEP_FOLDERS):
+    """Mark ``current`` as used and remove all but the ``keep`` most recently used other folders.
+
+    Parameters
+    ----------
+    current : pathlib.Path
+        The cache folder in use (:func:`folder`); it is never removed.
+    keep : int, keyword-only
+        Number of other ``numba-*`` folders beside it to keep, chosen by last use
+        (modification time, which :func:`package_cache` refreshes on every import).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The folders removed. A folder that cannot be read or removed (another process, a
+        read-only cache) is left as it is.
+    """
+    with contextlib.suppress(OSError):
+        os.utime(current)
+
+    def last_use(path):
+        try:
+            return path.stat().st_mtime
+        except OSError:
+            return float("inf")  # vanished or unreadable: leave it alone
+
+    try:
+        others = [p for p in current.parent.glob("numba-*") if p.is_dir() and p != current]
+    except OSError:
+        return []
+    others.sort(key=last_use, reverse=True)
+    removed = []
+    for path in others[keep:]:
+        shutil.rmtree(path, ignore_errors=True)
+        if not path.exists():
+            removed.append(path)
+    return removed
+
+
 @contextlib.contextmanager
 def package_cache():
     """Within the block, kernels decorated with ``cache=True`` are cached in :func:`folder`."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         yield Path(os.environ["NUMBA_CACHE_DIR"])
         return
+    current = folder()
+    prune(current)
     previous = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = str(folder())
+    numba.config.CACHE_DIR = str(current)
     try:
         yield Path(numba.config.CACHE_DIR)
     finally:
