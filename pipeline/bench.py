@@ -72,10 +72,10 @@ from .integrate import rk
 from .io import atomic_path, write_json
 from .physics import parameters as P
 from .physics import switching
-from .physics.dynamics import events as _disk_events, friction_switch, holding_ratio, motion as _motion
+from .physics.dynamics import friction_switch, holding_ratio, motion as _motion
 from .scene import Scene, scene_from_dict
-from .simulation import (STEPS_PER_CHUNK, ChatterGuard, absolute_tolerance, budget_checks, default_sample_rate,
-                         initial_state, integrate_disk, sample_signals, simulate)
+from .simulation import (DISK_BINDINGS, STEPS_PER_CHUNK, ChatterGuard, absolute_tolerance, budget_checks,
+                         default_sample_rate, initial_state, integrate_disk, sample_signals, simulate)
 
 PAPER_DISK = {"E": 193e9, "rho": 7860, "nu": 0.30, "R": 0.5, "c": 0.01}
 _PSEUDOSTEADY_START = {"kind": "pseudosteady", "theta_deg": 20, "b": 0.0, "P": [1.0, 1.0], "phi_deg": 0, "psi_deg": 0}
@@ -664,13 +664,10 @@ with package_cache():
         g[0] = y[P.THETA] - p[P.THETA_MIN]
         g[1] = 1.0
 
-    _N_EVENTS = len(physics.EVENT_NAMES)
-    _LOOP_MOTION_TWICE = rk.specialize(rk.adaptive_loop, "bench_motion_twice", rhs=_rhs_motion_twice,
-                                       events=_disk_events, n_events=_N_EVENTS,
-                                       jacobian_columns=physics.JACOBIAN_COLUMNS)
-    _LOOP_NO_LIFTOFF = rk.specialize(rk.adaptive_loop, "bench_no_liftoff", rhs=physics.rhs,
-                                     events=_theta_event_only, n_events=_N_EVENTS,
-                                     jacobian_columns=physics.JACOBIAN_COLUMNS)
+    _LOOP_MOTION_TWICE = rk.specialize(rk.adaptive_loop, "bench_motion_twice",
+                                       **{**DISK_BINDINGS, "rhs": _rhs_motion_twice})
+    _LOOP_NO_LIFTOFF = rk.specialize(rk.adaptive_loop, "bench_no_liftoff",
+                                     **{**DISK_BINDINGS, "events": _theta_event_only})
 
 
 def _drive(kernel, scene, rtol):

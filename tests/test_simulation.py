@@ -169,3 +169,55 @@ def test_lift_off_at_the_start_keeps_the_start_sample():
     traj = simulate(make_scene(initial={"kind": "pseudosteady", "theta_deg": 20, "b": 0.99 * bound, "P": [0, 0]}))
     assert traj.stop_reason == "liftoff" and traj.t_stop == 0.0
     assert traj.signals["t"].size == 1 and traj.signals["Fz"][0] <= 0.0
+
+
+#: A thin 8 cm coin (fuzz scene 77 of seed 0, rounded) whose pivot rate omega.a3 and nutation
+#: rate theta' both come to stick in the smooth law's knee after about 1.8 s.
+STICKING_COIN = {
+    "disk": {"E": 2.1e9, "rho": 4000.0, "nu": 0.39, "R": 0.04, "c": 2.2e-4},
+    "dissipation": {"d": [1.9e-4, 4.7e-6, 8.2e-6], "beta": 0.0039},
+    "initial": {"kind": "pseudosteady", "b": 0.0196, "theta_deg": 55.0, "P": [0.28, -0.46], "phi_deg": 212.0,
+                "psi_deg": 81.0},
+    "t_end": 2.76,
+}
+
+
+def _column(y, p, j, delta, *, central=False):
+    """Difference quotient of the rates in direction ``j`` (forward, or central)."""
+    f_lo, f_hi = np.empty(P.N_STATE), np.empty(P.N_STATE)
+    lo, hi = y.copy(), y.copy()
+    hi[j] += delta
+    lo[j] -= delta if central else 0.0
+    physics.rhs(0.0, lo, p, f_lo)
+    physics.rhs(0.0, hi, p, f_hi)
+    return (f_hi - f_lo) / (hi[j] - lo[j])
+
+
+@pytest.mark.parametrize("j", [P.PHIDOT, P.PSIDOT, P.THETA])
+def test_jacobian_increments_resolve_the_pivot_knee(j):
+    scene = make_scene(**STICKING_COIN)
+    p, y = physics.parameter_vector(scene), initial_state(scene)
+    y[P.PHIDOT] = -y[P.PSIDOT] * math.cos(y[P.THETA]) + 0.3 * scene.friction.width  # omega.a3 in the knee
+    limited = physics.difference_limit(j, y, p)
+    usual = 1.4901161193847656e-08 * abs(y[j])  # the loop's increment without the limit
+    assert limited < 0.01 * usual
+    tangent = _column(y, p, j, 0.1 * limited, central=True)[P.PHIDOT]  # d phi'' / d y_j, dominated by d3's knee
+    assert abs(_column(y, p, j, limited)[P.PHIDOT] / tangent - 1.0) < 0.01
+    assert abs(_column(y, p, j, usual)[P.PHIDOT] / tangent - 1.0) > 0.3  # a secant across the knee
+
+
+def test_difference_limit_is_off_where_no_knee_is_in_reach():
+    scene = make_scene(friction={"sign": "exact"})
+    p, y = physics.parameter_vector(scene), initial_state(scene)
+    assert all(physics.difference_limit(j, y, p) == math.inf for j in range(P.N_STATE))
+    p = physics.parameter_vector(make_scene(dissipation={"d": [0, 0, 0], "beta": 0}))
+    assert all(physics.difference_limit(j, y, p) == math.inf for j in range(P.N_STATE))
+
+
+def test_coin_whose_pivot_sticks_finishes_in_few_steps():
+    # With the plain sqrt(eps)|y| increments the Jacobian missed the knees and the Rosenbrock
+    # steps fell to 2e-7 s: 200k steps reached 1.81 s of the 2.76.
+    traj = simulate(make_scene(**STICKING_COIN, solver={"max_steps": 50_000}))
+    assert traj.stop_reason == "t_end"
+    assert traj.stats["steps"] < 10_000
+    assert traj.stats["implicit_steps"] > 1_000

@@ -25,6 +25,11 @@ Contract of the bound functions (both compiled with numba):
     writes ``n_events`` event values into ``g``; a value going from >= 0 to <= 0
     within a step is terminal and stops the integration at the located crossing (a
     negative value at the start stops it at once).
+``difference_limit(j, y, p)`` (optional)
+    the largest forward-difference increment of state component ``j`` that the rhs's
+    finest nonlinearity in that direction allows (a regularised switch bends the rates on
+    a scale much finer than the state's size); the Rosenbrock Jacobian differences column
+    ``j`` with ``min(sqrt(eps) max(|y_j|, atol_j), limit)``. Default: no limit.
 
 Status codes returned by the loop are listed in :data:`STATUS`.
 """
@@ -56,11 +61,6 @@ STATUS = {
     MAX_STEPS: "max_steps",
 }
 
-# Free names of the template, bound per system by :func:`specialize`. ``jacobian_columns``
-# (int64 array) lists the state components the rhs depends on; the Rosenbrock Jacobian's other
-# columns are zero. Empty (the default): all of them.
-rhs = events = n_events = None
-jacobian_columns = np.zeros(0, dtype=np.int64)
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 ERROR_EXPONENT = -1.0 / 8.0
@@ -76,6 +76,20 @@ POWER_ITERATIONS = 6
 SQRT_EPS = 1.4901161193847656e-08
 N_INTERP = 7  # rows of the dense-output polynomial
 EVENT_BISECTIONS = 60
+
+
+@numba.njit(cache=True)
+def no_difference_limit(j, y, p):
+    """The default ``difference_limit``: none (the usual sqrt(eps) x max(|y_j|, atol_j) holds)."""
+    return np.inf
+
+
+# Free names of the template, bound per system by :func:`specialize`. ``jacobian_columns``
+# (int64 array) lists the state components the rhs depends on; the Rosenbrock Jacobian's other
+# columns are zero. Empty (the default): all of them.
+rhs = events = n_events = None
+jacobian_columns = np.zeros(0, dtype=np.int64)
+difference_limit = no_difference_limit
 
 
 @numba.njit(cache=True)
@@ -388,7 +402,7 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
                 if not have_jacobian:  # forward differences around y, reused by the retries
                     for c in range(n_columns):
                         j = jacobian_columns[c] if jacobian_columns.shape[0] > 0 else c
-                        delta = SQRT_EPS * max(abs(y[j]), atol[j])
+                        delta = min(SQRT_EPS * max(abs(y[j]), atol[j]), difference_limit(j, y, p))
                         y_stage[:] = y
                         y_stage[j] += delta
                         rhs(t, y_stage, p, K[1])

@@ -4,12 +4,14 @@ import math
 import numpy as np
 
 from . import parameters as P
-from .dynamics import EVENT_NAMES, JACOBIAN_COLUMNS, STOP_EVENTS, events, mechanical_energy, motion, observe, rhs
+from .dynamics import (EVENT_NAMES, JACOBIAN_COLUMNS, STOP_EVENTS, difference_limit, events, mechanical_energy,
+                       motion, observe, rhs)
 from .friction import SIGN_LAWS
 from .initial import axis_spin, from_coordinates, pseudosteady
 
 __all__ = [
-    "EVENT_NAMES", "JACOBIAN_COLUMNS", "STOP_EVENTS", "events", "mechanical_energy", "motion", "observe", "rhs",
+    "EVENT_NAMES", "JACOBIAN_COLUMNS", "STOP_EVENTS", "difference_limit", "events", "mechanical_energy", "motion",
+    "observe", "rhs",
     "axis_spin", "from_coordinates", "pseudosteady", "parameter_vector", "natural_frequency_estimate",
 ]
 
