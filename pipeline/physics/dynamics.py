@@ -249,9 +249,12 @@ def friction_switch(y, p, i, hold):
 #: the dissipated work enter none, so the Rosenbrock Jacobian skips their columns.
 JACOBIAN_COLUMNS = np.array([PHI, THETA, W1, PHIDOT, THETADOT, PSIDOT, W1DOT], dtype=np.int64)
 
-#: A Jacobian column is differenced with an increment that moves the friction rates
-#: (omega.a1, omega.a2, omega.a3 of Eq. 11) by at most this fraction of the smooth law's width.
+#: A Jacobian column is differenced with an increment that moves each friction rate
+#: (omega.a1, omega.a2, omega.a3 of Eq. 11) by at most this fraction of the smooth law's width...
 KNEE_DIFFERENCE = 1e-3
+#: ...where that rate is within this many widths of its knee (farther out the tanh is flat to
+#: e^-2000 and the usual increment, some widths at most, cannot reach the knee).
+KNEE_REACH = 1e3
 
 
 @numba.njit(cache=True)
@@ -259,29 +262,34 @@ def difference_limit(j, y, p):
     """Largest finite-difference increment of state ``j`` that resolves the friction knees.
 
     With the smooth law the d_i moment bends over a width of its rate omega_i (rad/s); an
-    increment that moves some omega_i across the knee gives a secant, not the tangent, and
-    the Rosenbrock steps that rely on the Jacobian collapse (a pivoting coin whose omega.a3
+    increment that moves omega_i across the knee gives a secant, not the tangent, and the
+    Rosenbrock steps that rely on the Jacobian collapse (a pivoting coin whose omega.a3
     sticks took 400k steps of 2e-7 s). The rates are omega_1 = theta',
-    omega_2 = -psi' sin(theta), omega_3 = phi' + psi' cos(theta), so the increment of
-    theta', phi', psi' or theta is held to ``KNEE_DIFFERENCE`` x width over its largest
-    |d omega_i / d y_j| among the terms with d_i > 0. Returns inf where no knee is in
-    reach (the exact law, d_i = 0, the other states).
+    omega_2 = -psi' sin(theta), omega_3 = phi' + psi' cos(theta); for each term with
+    d_i > 0 whose rate is within ``KNEE_REACH`` widths of zero, the increment of theta', phi',
+    psi' or theta is held to move omega_i by at most ``KNEE_DIFFERENCE`` x width. Returns inf
+    where no knee is in reach (the exact law, d_i = 0, rates far from zero, other states).
     """
     if p[SIGN_LAW] == EXACT:
         return np.inf
-    d1, d2, d3 = p[D1] > 0.0, p[D2] > 0.0, p[D3] > 0.0
+    width = p[SIGN_WIDTH]
+    reach = KNEE_REACH * width
     st, ct = math.sin(y[THETA]), math.cos(y[THETA])
-    if j == THETADOT:
-        slope = 1.0 if d1 else 0.0
+    near1 = p[D1] > 0.0 and abs(y[THETADOT]) < reach
+    near2 = p[D2] > 0.0 and abs(y[PSIDOT] * st) < reach
+    near3 = p[D3] > 0.0 and abs(y[PHIDOT] + y[PSIDOT] * ct) < reach
+    if j == THETADOT:  # d omega_i / d y_j of the rates in reach
+        slope = 1.0 if near1 else 0.0
     elif j == PHIDOT:
-        slope = 1.0 if d3 else 0.0
+        slope = 1.0 if near3 else 0.0
     elif j == PSIDOT:
-        slope = max(abs(st) if d2 else 0.0, abs(ct) if d3 else 0.0)
+        slope = max(abs(st) if near2 else 0.0, abs(ct) if near3 else 0.0)
     elif j == THETA:
-        slope = abs(y[PSIDOT]) * max(abs(ct) if d2 else 0.0, abs(st) if d3 else 0.0)
+        slope = abs(y[PSIDOT]) * max(abs(ct) if near2 else 0.0, abs(st) if near3 else 0.0)
     else:
         slope = 0.0
-    return KNEE_DIFFERENCE * p[SIGN_WIDTH] / slope if slope > 0.0 else np.inf
+    return KNEE_DIFFERENCE * width / slope if slope > 0.0 else np.inf
+
 
 #: Names of the event functions; the first two end the run, the others a friction segment.
 EVENT_NAMES = ("theta_min", "liftoff", "switch_theta", "switch_a2", "switch_a3")
