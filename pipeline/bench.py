@@ -19,7 +19,7 @@ error-vs-evaluations are the SciML-style work-precision diagram.
   asks (``ours``: ``solver.method`` auto) and held to DOP853 (``ours_dop853``: what the
   switch to Rodas5P buys, ``speedup_vs_dop853_only``); time =
   ``stats["run_s"]`` (the kernel is compiled or loaded before timing), median of ``repeats``
-  runs (more for runs of a few ms, see :func:`run_ours`).
+  runs (more for runs of a few ms, see :meth:`Point.planned_runs`).
 * **scipy**: ``solve_ivp`` with RK45, DOP853, Radau and LSODA, driven by the same compiled
   ``pipeline.physics.rhs`` wrapped as ``f(t, y)`` (allocating its output), the same
   per-component ``atol`` (:func:`pipeline.simulation.absolute_tolerance`), the same start,
@@ -28,6 +28,8 @@ error-vs-evaluations are the SciML-style work-precision diagram.
   estimate their Jacobians themselves. Time = wall time of the ``solve_ivp`` call, median of
   up to ``repeats`` runs (fewer for slow runs, see :func:`run_repeats`); RHS evaluations are
   counted in the wrapper, so they include the Jacobian's finite differences.
+* **Timing order**: each point is run once (and scored), then timed again round-robin over
+  the method's tolerances (:func:`time_rounds`), so its runs are spread over the sweep.
 * **Error** of a run: for each of theta, phi', w1 and Fz (recomputed from the sampled states
   by :func:`pipeline.simulation.sample_signals`), max over the samples both runs hold of
   |x - x_ref|, divided by max |x_ref|; the run's error is the largest of the four. A run
@@ -218,37 +220,71 @@ OURS_MIN_TOTAL_S = 0.25
 OURS_MAX_RUNS = 25
 
 
-def run_ours(scene, rtol, *, repeats=5, method=None):
-    """Run the project's integrator at least ``repeats`` times; return ``(row, signals)``.
+@dataclasses.dataclass
+class Point:
+    """One (method, tolerance) point of a sweep: its scored row and how to time it again.
 
-    ``method`` overrides the scene's ``solver.method`` (None keeps it).
+    ``row["seconds_all"]`` holds the first run's time; :func:`time_rounds` adds the others and
+    sets ``seconds`` (median), ``seconds_min`` and ``runs``.
+    """
 
-    Runs shorter than :data:`OURS_MIN_TOTAL_S` in total are repeated further (up to
-    :data:`OURS_MAX_RUNS`), because a 5 ms run's median of 5 is at the mercy of the machine;
-    slow ones less (:func:`run_repeats`).
-    ``row``: ``tolerance``, ``seconds`` (median ``run_s``), ``seconds_min``, ``seconds_all``,
-    ``rhs_evals``, ``steps``, ``rejected_steps``, ``runs``, ``t_stop_s``, ``stop_reason``.
+    row: dict
+    signals: dict
+    again: object  # callable() -> seconds of one more run
+    project: bool
+
+    def planned_runs(self, repeats):
+        """Timed runs in all: :func:`run_repeats`; ours' runs of a few ms also until they add
+        up to :data:`OURS_MIN_TOTAL_S` (at most :data:`OURS_MAX_RUNS`), because a 5 ms run's
+        median of 5 is at the mercy of the machine."""
+        first = self.row["seconds_all"][0]
+        n = run_repeats(first, repeats)
+        if self.project:
+            n = max(n, min(OURS_MAX_RUNS, math.ceil(OURS_MIN_TOTAL_S / max(first, 1e-9))))
+        return n
+
+
+def time_rounds(points, repeats):
+    """Time every point again, round-robin over the points, and set their medians.
+
+    Round k runs each point that still wants a k-th run, so the runs of one point are spread
+    over the whole sweep: a slow spell of the machine lands on one run of many points, not on
+    all the runs of one (the medians of back-to-back repeats moved the paper's 1e-6 ratio from
+    28x to 17x between two runs of the benchmark).
+    """
+    wanted = [pt.planned_runs(repeats) for pt in points]
+    for k in range(1, max(wanted, default=1)):
+        for pt, n in zip(points, wanted):
+            if k < n:
+                pt.row["seconds_all"].append(pt.again())
+    for pt in points:
+        times = pt.row["seconds_all"]
+        pt.row.update(seconds=statistics.median(times), seconds_min=min(times), runs=len(times))
+    return points
+
+
+def first_run_ours(scene, rtol, *, method=None):
+    """The project's integrator at ``rtol``, run once: a :class:`Point`.
+
+    ``method`` overrides the scene's ``solver.method`` (None keeps it). ``row``:
+    ``tolerance``, ``seconds_all`` (``stats["run_s"]``), ``rhs_evals``, ``steps``,
+    ``rejected_steps``, ``implicit_steps``, ``method_switches``, ``t_stop_s``, ``stop_reason``
+    (and ``segments`` with the exact law).
     """
     scene = with_rtol(scene, rtol)
     if method is not None:
         scene = dataclasses.replace(scene, solver=dataclasses.replace(scene.solver, method=method))
     traj = simulate(scene)
-    times = [traj.stats["run_s"]]
-    runs = run_repeats(times[0], repeats)
-    while len(times) < runs or (sum(times) < OURS_MIN_TOTAL_S and len(times) < OURS_MAX_RUNS):
-        traj = simulate(scene)
-        times.append(traj.stats["run_s"])
     row = {
-        "tolerance": float(rtol), "seconds": statistics.median(times), "seconds_min": min(times),
-        "seconds_all": times,
+        "tolerance": float(rtol), "seconds_all": [traj.stats["run_s"]],
         "rhs_evals": traj.stats["rhs_evaluations"], "steps": traj.stats["steps"],
         "rejected_steps": traj.stats["rejected_steps"], "implicit_steps": traj.stats["implicit_steps"],
-        "method_switches": traj.stats["method_switches"], "runs": len(times),
+        "method_switches": traj.stats["method_switches"],
         "t_stop_s": traj.t_stop, "stop_reason": traj.stop_reason,
     }
     if scene.friction.sign == "exact":
         row["segments"] = 1 + sum(traj.stats["friction_segments"].values())
-    return row, traj.signals
+    return Point(row, traj.signals, lambda: simulate(scene).stats["run_s"], project=True)
 
 
 class ScipyProblem:
@@ -381,23 +417,20 @@ def _scipy_stop_reason(sol):
     return f"failed: {sol.message}"
 
 
-def run_scipy(problem, method, rtol, *, repeats=5):
-    """Run ``solve_ivp(method)`` at ``rtol``; return ``(row, signals)`` (row as :func:`run_ours`)."""
+def first_run_scipy(problem, method, rtol):
+    """``solve_ivp(method)`` at ``rtol``, run once: a :class:`Point` (row as :func:`first_run_ours`,
+    plus ``nfev``, ``njev``, ``nlu``, and ``warnings`` when there were any)."""
     sol, first, calls, n_warn = problem.solve(method, rtol)
-    times = [first]
-    for _ in range(run_repeats(first, repeats) - 1):
-        times.append(problem.solve(method, rtol)[1])
     row = {
-        "tolerance": float(rtol), "seconds": statistics.median(times), "seconds_min": min(times),
-        "seconds_all": times, "rhs_evals": int(calls), "nfev": int(sol.nfev), "njev": int(sol.njev), "nlu": int(sol.nlu),
-        "runs": len(times), "t_stop_s": float(sol.t[-1]) if sol.t.size else 0.0,
+        "tolerance": float(rtol), "seconds_all": [first], "rhs_evals": int(calls), "nfev": int(sol.nfev),
+        "njev": int(sol.njev), "nlu": int(sol.nlu), "t_stop_s": float(sol.t[-1]) if sol.t.size else 0.0,
         "stop_reason": _scipy_stop_reason(sol),
     }
     if problem.switch_terms:
         row["segments"] = sol.segments
     if n_warn:
         row["warnings"] = n_warn
-    return row, problem.signals(sol)
+    return Point(row, problem.signals(sol), lambda: problem.solve(method, rtol)[1], project=False)
 
 
 # ----------------------------------------------------------------------------- reference
@@ -518,22 +551,29 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
     cap = QUICK_SCIPY_CAP_S if quick else SCIPY_CAP_S
     methods = {}
     for method in METHODS:
-        rows, skipped, slow = [], [], None
+        points, skipped, slow = [], [], None
         for rtol in tolerances[method]:
             if slow is not None:
                 skipped.append({"tolerance": rtol, "reason": f"previous tolerance took {slow:.1f} s > {cap:g} s"})
                 continue
             if method in PROJECT_METHODS:
-                row, sig = run_ours(scene, rtol, repeats=repeats, method=PROJECT_METHODS[method])
+                pt = first_run_ours(scene, rtol, method=PROJECT_METHODS[method])
             else:
-                row, sig = run_scipy(problem, method, rtol, repeats=repeats)
-            if max(row["seconds_all"]) > cap:
-                slow = max(row["seconds_all"])
-            rows.append(_score(row, sig, ref))
-            say(f"{scene.name}: {method:6s} rtol {rtol:.1e}: error {row['error']:.2e}, {row['seconds']:.4f} s, "
-                f"{row['rhs_evals']} RHS evaluations{'' if row['valid'] else ' (INVALID: ' + row['stop_reason'] + ')'}")
+                pt = first_run_scipy(problem, method, rtol)
+            row = _score(pt.row, pt.signals, ref)
+            if row["seconds_all"][0] > cap:
+                slow = row["seconds_all"][0]
+            points.append(pt)
+            say(f"{scene.name}: {method:6s} rtol {rtol:.1e}: error {row['error']:.2e}, {row['seconds_all'][0]:.4f} s "
+                f"(first run), {row['rhs_evals']} RHS evaluations"
+                f"{'' if row['valid'] else ' (INVALID: ' + row['stop_reason'] + ')'}")
+        time_rounds(points, repeats)
+        for pt in points:
+            pt.signals = None  # scored; the sweep keeps only the rows
+        say(f"{scene.name}: {method:6s} timed: " + ", ".join(f"{pt.row['tolerance']:.0e} {pt.row['seconds']:.4f} s"
+                                                           for pt in points))
         methods[method] = {"kind": "project" if method in PROJECT_METHODS else "scipy.integrate.solve_ivp",
-                           "rows": rows, "skipped": skipped}
+                           "rows": [pt.row for pt in points], "skipped": skipped}
     ratio, detail = speedups(methods)
     ratio_min, _ = speedups(methods, "seconds_min")
     switch_gain = {}

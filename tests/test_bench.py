@@ -123,7 +123,8 @@ def test_scipy_follows_the_exact_friction_law_segment_by_segment():
     problem = bench.ScipyProblem(scene)
     assert problem.switch_terms == [0, 1]  # d3 = 0 cannot switch
     sol, _, calls, _ = problem.solve("DOP853", 1e-10)
-    row, ours = bench.run_ours(scene, 1e-10, repeats=1)
+    ours = bench.first_run_ours(scene, 1e-10)
+    row, ours = ours.row, ours.signals
     assert sol.status == 0 and calls > 0
     # the unbent start rings the bending mode and theta' sticks and slips ~16 times in 0.5 s;
     # how many of the shortest sticks a run resolves depends on its steps (both codes move
