@@ -656,19 +656,17 @@ def memory_check(scene, *, tolerances=(1e-6, 1e-12)):
 
 
 def linearity_check(scene, *, t_ends=(4.0, 8.0, 16.0), repeats=5):
-    """Our run time against simulated time on ``scene``; slope of log(time) vs log(t_stop)."""
+    """Our run time against simulated time on ``scene``; slope of log(time) vs log(t_stop).
+
+    The durations are timed round-robin (:func:`time_rounds`), as the sweeps are."""
+    points = [first_run_ours(dataclasses.replace(scene, t_end=float(t_end)), scene.solver.rtol) for t_end in t_ends]
     rows = []
-    for t_end in t_ends:
-        sc = dataclasses.replace(scene, t_end=float(t_end))
-        times, traj = [], None
-        while len(times) < max(5, repeats) or (sum(times) < OURS_MIN_TOTAL_S and len(times) < OURS_MAX_RUNS):
-            traj = simulate(sc)
-            times.append(traj.stats["run_s"])
-        sec = statistics.median(times)
-        rows.append({"t_end": float(t_end), "t_stop_s": traj.t_stop, "stop_reason": traj.stop_reason,
-                     "seconds": sec, "steps": traj.stats["steps"], "rhs_evals": traj.stats["rhs_evaluations"],
-                     "seconds_per_simulated_s": sec / traj.t_stop, "us_per_step": 1e6 * sec / traj.stats["steps"],
-                     "runs": len(times)})
+    for t_end, pt in zip(t_ends, time_rounds(points, max(5, repeats))):
+        r = pt.row
+        rows.append({"t_end": float(t_end), "t_stop_s": r["t_stop_s"], "stop_reason": r["stop_reason"],
+                     "seconds": r["seconds"], "steps": r["steps"], "rhs_evals": r["rhs_evals"],
+                     "seconds_per_simulated_s": r["seconds"] / r["t_stop_s"],
+                     "us_per_step": 1e6 * r["seconds"] / r["steps"], "runs": r["runs"]})
     x = np.log([r["t_stop_s"] for r in rows])
     slope = lambda key: float(np.polyfit(x, np.log([r[key] for r in rows]), 1)[0])  # noqa: E731
     return {"scene": scene.name, "rtol": scene.solver.rtol, "rows": rows,
