@@ -12,6 +12,7 @@ Every edit or upgrade of the package so starts a new folder (about 1.5 MB); :fun
 keeps the :data:`KEEP_FOLDERS` most recently used of them and removes the rest.
 """
 import contextlib
+import functools
 import hashlib
 import os
 import shutil
@@ -20,15 +21,21 @@ from pathlib import Path
 import numba
 
 
-def folder():
-    """``<cache home>/euler-disk/numba-<numba version>-<hash of the package source>``."""
+@functools.lru_cache(maxsize=1)
+def source_digest():
+    """SHA-1 (hex) of every module of the package, names and bytes: it changes with any edit."""
     package = Path(__file__).resolve().parent
     digest = hashlib.sha1()
     for path in sorted(package.rglob("*.py")):
         digest.update(path.relative_to(package).as_posix().encode())
         digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def folder():
+    """``<cache home>/euler-disk/numba-<numba version>-<hash of the package source>``."""
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "euler-disk" / f"numba-{numba.__version__}-{digest.hexdigest()[:16]}"
+    return base / "euler-disk" / f"numba-{numba.__version__}-{source_digest()[:16]}"
 
 
 #: Cache folders of other package versions kept beside the current one (most recently used first).

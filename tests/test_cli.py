@@ -60,6 +60,17 @@ def test_run_skips_up_to_date_scenes(project):
     assert (project / "data" / "short" / "trajectory.npz").stat().st_mtime_ns == stamp
 
 
+def test_an_edited_package_source_makes_earlier_runs_stale(monkeypatch):
+    from pipeline.stages import common
+    from conftest import make_scene
+
+    scene = make_scene()
+    before = common.simulation_digest(scene, 2000.0)
+    assert common.simulation_digest(scene, 2000.0) == before
+    monkeypatch.setattr(common, "source_digest", lambda: "0" * 40)  # as after an edit of any module
+    assert common.simulation_digest(scene, 2000.0) != before
+
+
 @pytest.mark.parametrize("args, field", [
     (["simulate", "short", "--set", "disk.E=-1"], "disk.E"),
     (["simulate", "short", "--set", "disk.Rr=1"], "disk.Rr"),

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._numba_cache import source_digest
 from ..io import read_json
 
 #: The scene keys each stage reads; ``dvc.yaml`` lists the same under each stage's params,
@@ -45,9 +46,13 @@ def stage_params(scene_dict, stage):
 
 
 def stage_digest(scene_dict, stage, *, upstream="", **extra):
-    """Digest of what a stage's outputs depend on: its scene keys, its upstream digest, the code version."""
+    """Digest of what a stage's outputs depend on: its scene keys, its upstream digest, the code.
+
+    The code is the package version and a digest of the package's source, so an edited
+    kernel or stage never leaves an earlier run looking up to date.
+    """
     blob = json.dumps({"stage": stage, "params": stage_params(scene_dict, stage), "upstream": upstream,
-                       "extra": extra, "version": package_version()}, sort_keys=True)
+                       "extra": extra, "version": package_version(), "source": source_digest()}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
