@@ -561,6 +561,7 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
             else:
                 pt = first_run_scipy(problem, method, rtol)
             row = _score(pt.row, pt.signals, ref)
+            pt.signals = None  # scored: the timing rounds need only the row
             if row["seconds_all"][0] > cap:
                 slow = row["seconds_all"][0]
             points.append(pt)
@@ -568,8 +569,6 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
                 f"(first run), {row['rhs_evals']} RHS evaluations"
                 f"{'' if row['valid'] else ' (INVALID: ' + row['stop_reason'] + ')'}")
         time_rounds(points, repeats)
-        for pt in points:
-            pt.signals = None  # scored; the sweep keeps only the rows
         say(f"{scene.name}: {method:6s} timed: " + ", ".join(f"{pt.row['tolerance']:.0e} {pt.row['seconds']:.4f} s"
                                                            for pt in points))
         methods[method] = {"kind": "project" if method in PROJECT_METHODS else "scipy.integrate.solve_ivp",
