@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from pipeline import physics, simulate
+from pipeline.integrate import rk
 from pipeline.physics import parameters as P
 from pipeline.simulation import initial_state
 
@@ -199,7 +200,7 @@ def test_jacobian_increments_resolve_the_pivot_knee(j):
     p, y = physics.parameter_vector(scene), initial_state(scene)
     y[P.PHIDOT] = -y[P.PSIDOT] * math.cos(y[P.THETA]) + 0.3 * scene.friction.width  # omega.a3 in the knee
     limited = physics.difference_limit(j, y, p)
-    usual = 1.4901161193847656e-08 * abs(y[j])  # the loop's increment without the limit
+    usual = rk.SQRT_EPS * abs(y[j])  # the loop's increment without the limit
     assert limited < 0.01 * usual
     tangent = _column(y, p, j, 0.1 * limited, central=True)[P.PHIDOT]  # d phi'' / d y_j, dominated by d3's knee
     assert abs(_column(y, p, j, limited)[P.PHIDOT] / tangent - 1.0) < 0.01

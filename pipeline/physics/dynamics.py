@@ -270,8 +270,8 @@ def difference_limit(j, y, p):
     psi' or theta is held to move omega_i by at most ``KNEE_DIFFERENCE`` x width. Returns inf
     where no knee is in reach (the exact law, d_i = 0, rates far from zero, other states).
     """
-    if p[SIGN_LAW] == EXACT:
-        return np.inf
+    if p[SIGN_LAW] == EXACT or not (j == THETADOT or j == PHIDOT or j == PSIDOT or j == THETA):
+        return np.inf  # no knee, or a state no friction rate depends on
     width = p[SIGN_WIDTH]
     reach = KNEE_REACH * width
     st, ct = math.sin(y[THETA]), math.cos(y[THETA])
@@ -284,10 +284,8 @@ def difference_limit(j, y, p):
         slope = 1.0 if near3 else 0.0
     elif j == PSIDOT:
         slope = max(abs(st) if near2 else 0.0, abs(ct) if near3 else 0.0)
-    elif j == THETA:
+    else:  # theta
         slope = abs(y[PSIDOT]) * max(abs(ct) if near2 else 0.0, abs(st) if near3 else 0.0)
-    else:
-        slope = 0.0
     return KNEE_DIFFERENCE * width / slope if slope > 0.0 else np.inf
 
 
