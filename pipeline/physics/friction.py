@@ -43,9 +43,18 @@ import numba
 SIGN_LAWS = ("smooth", "exact")
 SMOOTH, EXACT = range(2)
 DEFAULT_WIDTH = 1e-7  # rad/s
+#: |x| / width from which tanh rounds to +-1 exactly (tanh(19.1) already does, in float64).
+SATURATION = 20.0
 
 
 @numba.njit(cache=True)
 def smooth_sign(x, width):
-    """tanh(x / width): sgn(x) regularised over ``width`` (same units as ``x``)."""
-    return math.tanh(x / width)
+    """tanh(x / width): sgn(x) regularised over ``width`` (same units as ``x``).
+
+    Beyond :data:`SATURATION` widths tanh is +-1 to the last bit, so the call is skipped there
+    (the rates sit far out on the flat part almost all the time).
+    """
+    z = x / width
+    if abs(z) >= SATURATION:
+        return math.copysign(1.0, z)
+    return math.tanh(z)
