@@ -169,6 +169,25 @@ def test_lu_matches_numpy_solve():
     assert not lu_factor(np.zeros((3, 3)), np.empty(3, np.int64))
 
 
+def test_shifted_solve_on_the_active_block_matches_the_full_system():
+    """(shift I - J) x = b with J zero outside the active columns: LU on the active block,
+    the passive states by substitution, equal to numpy's solve of the full 11 x 11 system."""
+    from pipeline.integrate.linalg import factor_shifted, solve_shifted
+    from pipeline.integrate.rk import passive_states
+    rng = np.random.default_rng(5)
+    n, active = 11, np.array([2, 3, 5, 6, 7, 8, 9], dtype=np.int64)
+    passive = passive_states(active, n)
+    assert passive.tolist() == [0, 1, 4, 10]
+    J = rng.normal(size=(n, active.size))  # J[i, c] = d f_i / d y_active[c]
+    full = np.zeros((n, n))
+    full[:, active] = J
+    shift, b = 3.7, rng.normal(size=n)
+    W, piv, x, scratch = np.empty((7, 7)), np.empty(7, np.int64), b.copy(), np.empty(7)
+    assert factor_shifted(J, active, shift, W, piv)
+    solve_shifted(W, piv, J, active, passive, shift, x, scratch)
+    np.testing.assert_allclose(x, np.linalg.solve(shift * np.eye(n) - full, b), rtol=1e-10, atol=1e-12)
+
+
 @pytest.mark.parametrize("rtol", [1e-6, 1e-9])
 def test_rodas5p_solves_the_oscillator(rtol):
     status, t, k, Y, stats, _ = run_oscillator(rtol, method="rodas5p")

@@ -40,7 +40,7 @@ import types
 import numba
 import numpy as np
 
-from .linalg import lu_factor, lu_solve
+from .linalg import factor_shifted, solve_shifted
 from .tableaus import (A, B, C, D, E3, E5, N_STAGES, RA, RC, RH, RODAS_ALPHA, RODAS_GAMMA, RODAS_ORDER,
                        RODAS_STAGES)
 
@@ -86,7 +86,8 @@ def no_difference_limit(j, y, p):
 
 # Free names of the template, bound per system by :func:`specialize`. ``jacobian_columns``
 # (int64 array) lists the state components the rhs depends on; the Rosenbrock Jacobian's other
-# columns are zero. Empty (the default): all of them.
+# columns are zero, so only those columns are differenced and only their block is factored
+# (:func:`pipeline.integrate.linalg.factor_shifted`). Empty (the default): all of them.
 rhs = events = n_events = None
 jacobian_columns = np.zeros(0, dtype=np.int64)
 difference_limit = no_difference_limit
@@ -274,6 +275,21 @@ def all_finite(y):
     return True
 
 
+@numba.njit(cache=True)
+def passive_states(active, n):
+    """The states of ``range(n)`` not in ``active``, ascending (int64 array)."""
+    is_active = np.zeros(n, dtype=np.bool_)
+    for j in active:
+        is_active[j] = True
+    out = np.empty(n - active.shape[0], dtype=np.int64)
+    q = 0
+    for j in range(n):
+        if not is_active[j]:
+            out[q] = j
+            q += 1
+    return out
+
+
 def new_mode(method):
     """The loop's ``mode`` array for a method name of :data:`METHODS` (a fresh start)."""
     m = METHODS[method]
@@ -328,12 +344,16 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
     n = y.shape[0]
     K = np.empty((16, n))   # DOP853 stages; Rodas5P uses rows 0-7; row N_STAGES is f(y_new)
     U = np.empty((RODAS_STAGES, n))
-    J = np.zeros((n, n))
-    n_columns = jacobian_columns.shape[0] if jacobian_columns.shape[0] > 0 else n
-    W = np.empty((n, n))
-    piv = np.empty(n, dtype=np.int64)
-    v = np.empty(n)         # power-iteration scratch
-    w = np.empty(n)
+    active = jacobian_columns if jacobian_columns.shape[0] > 0 else np.arange(n)
+    passive = passive_states(active, n)
+    m = active.shape[0]
+    J = np.zeros((n, m))    # the Jacobian's nonzero columns, J[i, c] = d f_i / d y_active[c]
+    J_active = np.empty((m, m))
+    W = np.empty((m, m))
+    piv = np.empty(m, dtype=np.int64)
+    x_active = np.empty(m)
+    v = np.empty(m)         # power-iteration scratch
+    w = np.empty(m)
     F = np.empty((N_INTERP, n))
     y_new = np.empty(n)
     y_stage = np.empty(n)
@@ -400,28 +420,27 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
             h_try = t_new - t
             if implicit:
                 if not have_jacobian:  # forward differences around y, reused by the retries
-                    for c in range(n_columns):
-                        j = jacobian_columns[c] if jacobian_columns.shape[0] > 0 else c
+                    for c in range(m):
+                        j = active[c]
                         delta = min(SQRT_EPS * max(abs(y[j]), atol[j]), difference_limit(j, y, p))
                         y_stage[:] = y
                         y_stage[j] += delta
                         rhs(t, y_stage, p, K[1])
                         for i in range(n):
-                            J[i, j] = (K[1, i] - K[0, i]) / delta
-                    stats[2] += n_columns
+                            J[i, c] = (K[1, i] - K[0, i]) / delta
+                        for a in range(m):
+                            J_active[a, c] = J[active[a], c]
+                    stats[2] += m
                     have_jacobian = True
-                for i in range(n):
-                    for j in range(n):
-                        W[i, j] = -J[i, j]
-                    W[i, i] += 1.0 / (RODAS_GAMMA * h_try)
+                shift = 1.0 / (RODAS_GAMMA * h_try)
                 err = np.inf
-                if lu_factor(W, piv):
+                if factor_shifted(J, active, shift, W, piv):
                     for s in range(RODAS_STAGES):
                         if s > 0:
                             rodas_stage_input(U, s, y, y_stage)
                             rhs(t + RODAS_ALPHA[s] * h_try, y_stage, p, K[s])
                         rodas_stage_rhs(U, s, h_try, K[s], U[s])
-                        lu_solve(W, piv, U[s])
+                        solve_shifted(W, piv, J, active, passive, shift, U[s], x_active)
                     for i in range(n):
                         y_new[i] = y_stage[i] + U[RODAS_STAGES - 1, i]
                     rhs(t_new, y_new, p, K[N_STAGES])
@@ -459,7 +478,7 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
         # Method vote (AUTO): h |lambda| against the explicit method's stability limit.
         if mode[0] == AUTO:
             if implicit:
-                vote = h_try * spectral_radius(J, v, w, POWER_ITERATIONS) < NONSTIFF_H_LAMBDA
+                vote = h_try * spectral_radius(J_active, v, w, POWER_ITERATIONS) < NONSTIFF_H_LAMBDA
             else:  # stage 11 and the result are both at t + h
                 vote = h_try * stiffness_ratio(K[N_STAGES], K[N_STAGES - 1], y_new, y_stage) > STIFF_H_LAMBDA
             mode[2] = mode[2] + 1 if vote else 0
