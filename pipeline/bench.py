@@ -74,7 +74,7 @@ from .integrate import rk
 from .io import atomic_path, write_json
 from .physics import parameters as P
 from .physics import switching
-from .physics.dynamics import friction_switch, holding_ratio, motion as _motion
+from .physics.dynamics import dynamics_at as _dynamics_at, friction_switch, holding_ratio
 from .scene import Scene, scene_from_dict
 from .simulation import (DISK_BINDINGS, STEPS_PER_CHUNK, ChatterGuard, absolute_tolerance, budget_checks,
                          default_sample_rate, initial_state, integrate_disk, sample_signals, simulate)
@@ -299,7 +299,8 @@ class ScipyProblem:
     def __init__(self, scene):
         self.scene = scene
         self.p = physics.parameter_vector(scene)
-        self.y0 = initial_state(scene)
+        self.start = initial_state(scene)  # physical; the tolerances are scaled on it
+        self.y0 = physics.to_integration(self.start, self.p)  # the integrator's coordinates
         self.fs = sample_rate(scene)
         n = int(math.floor(scene.t_end * self.fs + 1e-9)) + 1
         self.t_eval = np.arange(n) * (1.0 / self.fs)  # the project's sample times k * dt
@@ -357,7 +358,7 @@ class ScipyProblem:
         (summed), ``segments`` and ``pieces`` (for :func:`sample_signals`).
         ``self.event_calls`` afterwards holds the calls of the event functions.
         """
-        atol = absolute_tolerance(self.scene, self.y0, rtol)
+        atol = absolute_tolerance(self.scene, self.start, rtol)
         self.calls = self.event_calls = 0
         p, y, t = self.p_run, self.y0.copy(), 0.0
         p[:] = self.p
@@ -395,8 +396,7 @@ class ScipyProblem:
         return sol, seconds, self.calls, len(caught)
 
     def signals(self, sol):
-        Y = np.ascontiguousarray(sol.y.T)
-        return sample_signals(Y, self.p, self.fs, pieces=sol.pieces)
+        return sample_signals(physics.to_physical(sol.y.T, self.p), self.p, self.fs, pieces=sol.pieces)
 
 
 def run_repeats(first_s, repeats):
@@ -678,22 +678,12 @@ def linearity_check(scene, *, t_ends=(4.0, 8.0, 16.0), repeats=5):
 with package_cache():
     @numba.njit(cache=True)
     def _rhs_motion_twice(t, y, p, dydt):
-        """:func:`pipeline.physics.rhs` with ``motion`` evaluated twice (the first result kept
-        alive, the output unchanged): its extra run time over the real kernel is the in-situ
-        cost of ``motion`` times the evaluations."""
-        first = _motion(y, p)
-        udot, velocity, _, power = _motion(y, p)
-        dydt[P.X1] = velocity[0]
-        dydt[P.Y1] = velocity[1]
-        dydt[P.PHI] = y[P.PHIDOT]
-        dydt[P.THETA] = y[P.THETADOT]
-        dydt[P.PSI] = y[P.PSIDOT]
-        dydt[P.W1] = y[P.W1DOT]
-        dydt[P.PHIDOT] = udot[0]
-        dydt[P.THETADOT] = udot[1]
-        dydt[P.PSIDOT] = udot[2]
-        dydt[P.W1DOT] = udot[3]
-        dydt[P.DISSIPATED] = power + 0.0 * first[3]
+        """:func:`pipeline.physics.rhs` with the dynamics evaluated once more (the extra result
+        kept alive, the output unchanged): its extra run time over the real kernel is the
+        in-situ cost of the dynamics times the evaluations."""
+        first = _dynamics_at(y, physics.knee_rate(y[P.THETADOT], p), p)
+        physics.rhs(t, y, p, dydt)
+        dydt[P.DISSIPATED] += 0.0 * first[3]
 
     @numba.njit(cache=True)
     def _theta_event_only(t, y, p, g):
@@ -713,6 +703,7 @@ def _drive(kernel, scene, rtol):
     p = physics.parameter_vector(scene)
     y = initial_state(scene)
     atol = absolute_tolerance(scene, y, rtol)
+    y = physics.to_integration(y, p)
     n_samples = int(math.floor(scene.t_end * fs + 1e-9)) + 1
     Y = np.empty((n_samples, P.N_STATE))
     stats = np.zeros(rk.N_STATS, dtype=np.int64)

@@ -66,7 +66,7 @@ class Trajectory:
     t_stop : float
         Time at which the integration ended, s.
     final_state : ndarray, shape (11,)
-        Integrator state at ``t_stop``.
+        Physical state at ``t_stop``.
     stats : dict
         Steps, rejected steps, RHS evaluations, compile and run wall times, tolerances.
     checks : dict
@@ -118,7 +118,9 @@ def absolute_tolerance(scene, y0, rtol):
     ``rtol`` times each component's scale (R for x1, y1; 1 rad for the angles; the static
     sag m g / K_w for w1; the larger of sqrt(g / R) and the starting rates for the rates),
     so errors are relative to each signal's size; with the smooth friction law and d1 > 0
-    the atol of theta' is at most ``KNEE_RESOLUTION`` x width.
+    the atol of theta''s knee coordinate u (the integrator's THETADOT slot) is at most
+    ``KNEE_RESOLUTION`` x (w + c): theta' to that fraction of the width w where it sticks
+    (du / dtheta' = (w + c) / w there, :mod:`pipeline.physics.coordinates`).
     """
     disk = scene.disk
     sag = disk.mass * scene.g / disk.stiffness  # static bending under the weight, m
@@ -133,7 +135,8 @@ def absolute_tolerance(scene, y0, rtol):
     scales[P.DISSIPATED] = disk.mass * scene.g * disk.R
     atol = rtol * scales
     if scene.friction.sign == "smooth" and scene.dissipation.d[0] > 0.0:
-        atol[P.THETADOT] = min(atol[P.THETADOT], KNEE_RESOLUTION * scene.friction.width)
+        knee = physics.parameter_vector(scene)[P.KNEE]
+        atol[P.THETADOT] = min(atol[P.THETADOT], KNEE_RESOLUTION * (scene.friction.width + knee))
     return atol
 
 
@@ -160,6 +163,7 @@ def simulate(scene, *, fs=None, progress=None):
     y = initial_state(scene)
     rtol = scene.solver.rtol
     atol = absolute_tolerance(scene, y, rtol)
+    y = physics.to_integration(y, p)  # theta' as its knee coordinate, until the samples are read
     n_samples = int(math.floor(scene.t_end * fs + 1e-9)) + 1
     Y = np.empty((n_samples, P.N_STATE))
     stats = np.zeros(rk.N_STATS, dtype=np.int64)
@@ -194,10 +198,10 @@ def simulate(scene, *, fs=None, progress=None):
             progress(t, scene.t_end)
     run_s = time.perf_counter() - tick
 
-    signals = sample_signals(Y[:k], p, fs, pieces=pieces)
+    signals = sample_signals(physics.to_physical(Y[:k], p), p, fs, pieces=pieces)
     stats_out = dict(zip(rk.STATS, stats.tolist()), compile_s=compile_s, run_s=run_s, rtol=rtol,
                      atol=atol.tolist(), method=scene.solver.method, friction_segments=segments)
-    return Trajectory(signals=signals, fs=fs, stop_reason=reason, t_stop=float(t), final_state=y,
+    return Trajectory(signals=signals, fs=fs, stop_reason=reason, t_stop=float(t), final_state=physics.to_physical(y, p),
                       stats=stats_out, checks=budget_checks(signals, p))
 
 

@@ -199,6 +199,7 @@ def test_jacobian_increments_resolve_the_pivot_knee(j):
     scene = make_scene(**STICKING_COIN)
     p, y = physics.parameter_vector(scene), initial_state(scene)
     y[P.PHIDOT] = -y[P.PSIDOT] * math.cos(y[P.THETA]) + 0.3 * scene.friction.width  # omega.a3 in the knee
+    y = physics.to_integration(y, p)  # the state the loop differences
     limited = physics.difference_limit(j, y, p)
     usual = rk.SQRT_EPS * abs(y[j])  # the loop's increment without the limit
     assert limited < 0.01 * usual

@@ -6,12 +6,13 @@ import numpy as np
 from . import parameters as P
 from .dynamics import (EVENT_NAMES, JACOBIAN_COLUMNS, STOP_EVENTS, difference_limit, events, mechanical_energy,
                        motion, observe, rhs)
+from .coordinates import knee_offset, knee_rate, to_integration, to_physical
 from .friction import SIGN_LAWS
 from .initial import axis_spin, from_coordinates, pseudosteady
 
 __all__ = [
     "EVENT_NAMES", "JACOBIAN_COLUMNS", "STOP_EVENTS", "difference_limit", "events", "mechanical_energy", "motion",
-    "observe", "rhs",
+    "observe", "rhs", "knee_offset", "knee_rate", "to_integration", "to_physical",
     "axis_spin", "from_coordinates", "pseudosteady", "parameter_vector", "natural_frequency_estimate",
 ]
 
@@ -30,6 +31,7 @@ def parameter_vector(scene):
     p[P.MODEL] = P.MODELS.index(scene.model)
     p[P.SIGN_LAW] = SIGN_LAWS.index(scene.friction.sign)
     p[P.SLIP1] = p[P.SLIP2] = p[P.SLIP3] = 1.0  # set per segment by switching.start / switch
+    p[P.KNEE] = knee_offset(p[P.SIGN_LAW], p[P.SIGN_WIDTH], p[P.D1], p[P.GRAVITY], p[P.RADIUS])
     return p
 
 

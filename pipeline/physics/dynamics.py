@@ -25,10 +25,11 @@ import math
 import numba
 import numpy as np
 
+from .coordinates import knee_rate, knee_stretch
 from .friction import EXACT, smooth_sign
 from .kinematics import add, angular_velocity, cross, dot, frame, scale
 from .parameters import (
-    D1, D2, D3, DAMPING, DISSIPATED, FLEXIBLE, GRAVITY, MASS, MODEL, PHI, PHIDOT, PSI, PSIDOT, QUASISTATIC,
+    D1, D2, D3, DAMPING, DISSIPATED, FLEXIBLE, GRAVITY, KNEE, MASS, MODEL, PHI, PHIDOT, PSI, PSIDOT, QUASISTATIC,
     RADIUS, SIGN_LAW, SIGN_WIDTH, SLIP1, SLIP2, SLIP3, STICK1, STIFFNESS, THETA, THETA_MIN, THETADOT, W1, W1DOT,
     X1, Y1,
 )
@@ -60,7 +61,28 @@ def dynamics(y, p):
     Parameters
     ----------
     y : ndarray, shape (11,)
-        State, laid out as in :mod:`pipeline.physics.parameters` (SI units, rad).
+        Physical state, laid out as in :mod:`pipeline.physics.parameters` (SI units, rad).
+    p : ndarray, shape (N_PARAMS,)
+        Parameter vector.
+
+    Returns
+    -------
+    See :func:`dynamics_at`.
+    """
+    return dynamics_at(y, y[THETADOT], p)
+
+
+@numba.njit(cache=True)
+def dynamics_at(y, thetadot, p):
+    """:func:`dynamics` with theta' given apart from the state.
+
+    Parameters
+    ----------
+    y : ndarray, shape (11,)
+        State; its THETADOT slot is not read (the integrator keeps theta''s knee
+        coordinate there, :mod:`.coordinates`).
+    thetadot : float
+        theta', rad/s.
     p : ndarray, shape (N_PARAMS,)
         Parameter vector.
 
@@ -85,7 +107,7 @@ def dynamics(y, p):
     flexible = p[MODEL] == FLEXIBLE
     w1 = y[W1] if flexible else 0.0
     dw = y[W1DOT] if flexible else 0.0
-    dphi, dth, dpsi = y[PHIDOT], y[THETADOT], y[PSIDOT]
+    dphi, dth, dpsi = y[PHIDOT], thetadot, y[PSIDOT]
     a1, a2, n, rho = frame(y[PHI], y[THETA], radius)
     st, ct = -rho[2] / radius, n[2]  # sin and cos of theta, without computing them again
     om = angular_velocity(a1, n, dphi, dth, dpsi)
@@ -198,16 +220,18 @@ def solve_spd4(a, b):
 
 @numba.njit(cache=True)
 def rhs(t, y, p, dydt):
-    """dy/dt of the integrator state (see :mod:`.parameters`); ``t`` is unused (autonomous)."""
-    udot, velocity, _, power = motion(y, p)
+    """dy/dt of the integrator state, whose THETADOT slot holds theta''s knee coordinate u
+    (:mod:`.coordinates`: u' = theta'' du/dtheta'); ``t`` is unused (autonomous)."""
+    dth = knee_rate(y[THETADOT], p)
+    udot, velocity, _, power, _ = dynamics_at(y, dth, p)
     dydt[X1] = velocity[0]
     dydt[Y1] = velocity[1]
     dydt[PHI] = y[PHIDOT]
-    dydt[THETA] = y[THETADOT]
+    dydt[THETA] = dth
     dydt[PSI] = y[PSIDOT]
     dydt[W1] = y[W1DOT]
     dydt[PHIDOT] = udot[0]
-    dydt[THETADOT] = udot[1]
+    dydt[THETADOT] = udot[1] * knee_stretch(dth, p)
     dydt[PSIDOT] = udot[2]
     dydt[W1DOT] = udot[3]
     dydt[DISSIPATED] = power
@@ -215,14 +239,15 @@ def rhs(t, y, p, dydt):
 
 @numba.njit(cache=True)
 def events(t, y, p, g):
-    """Event functions; each ends a segment when it falls from > 0 to <= 0.
+    """Event functions of the integrator state (see :func:`rhs`); each ends a segment when it
+    falls from > 0 to <= 0.
 
     ``g[0] = theta - theta_min`` (rad) and ``g[1] = Fz`` (N, lift-off) end the run. With the
     exact friction law, ``g[2..4]`` end a segment of constant friction signs: the slipping
     term i's rate times its sign (a zero crossing), or, while theta' sticks,
     ``1 - |hold|`` (the d1 term can no longer hold it); with the smooth law they stay 1.
     """
-    _, _, force, _, hold = dynamics(y, p)
+    _, _, force, _, hold = dynamics_at(y, knee_rate(y[THETADOT], p), p)
     g[0] = y[THETA] - p[THETA_MIN]
     g[1] = force[2]
     for i in range(3):
@@ -235,6 +260,8 @@ def friction_switch(y, p, i, hold):
 
     The slipping term's rate times its sign (rad/s), or ``1 - |hold|`` for d1 while theta'
     sticks (``hold`` from :func:`dynamics`); 1 for a term that cannot switch (smooth law, d_i = 0).
+    Under the exact law the integrator carries theta' itself (no knee coordinate), so ``y`` is
+    both the integrator's and the physical state.
     """
     if p[SIGN_LAW] != EXACT or not p[D1 + i] > 0.0:
         return 1.0
@@ -269,13 +296,15 @@ def difference_limit(j, y, p):
     d_i > 0 whose rate is within ``KNEE_REACH`` widths of zero, the increment of theta', phi',
     psi' or theta is held to move omega_i by at most ``KNEE_DIFFERENCE`` x width. Returns inf
     where no knee is in reach (the exact law, d_i = 0, rates far from zero, other states).
+    omega_1's knee needs no limit where the integrator carries theta' as its knee
+    coordinate (``p[KNEE] > 0``): there it spans c, not w (:mod:`.coordinates`).
     """
     if p[SIGN_LAW] == EXACT or not (j == THETADOT or j == PHIDOT or j == PSIDOT or j == THETA):
         return np.inf  # no knee, or a state no friction rate depends on
     width = p[SIGN_WIDTH]
     reach = KNEE_REACH * width
     st, ct = math.sin(y[THETA]), math.cos(y[THETA])
-    near1 = p[D1] > 0.0 and abs(y[THETADOT]) < reach
+    near1 = p[D1] > 0.0 and p[KNEE] == 0.0 and abs(y[THETADOT]) < reach
     near2 = p[D2] > 0.0 and abs(y[PSIDOT] * st) < reach
     near3 = p[D3] > 0.0 and abs(y[PHIDOT] + y[PSIDOT] * ct) < reach
     if j == THETADOT:  # d omega_i / d y_j of the rates in reach

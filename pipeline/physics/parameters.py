@@ -18,7 +18,8 @@ MODEL = 10        # fidelity code, see MODELS
 SIGN_LAW = 11     # treatment of sgn() in Eq. (11): see friction.SIGN_LAWS
 SLIP1, SLIP2, SLIP3 = 12, 13, 14  # exact law: the sign of each slipping term (+-1), set per segment
 STICK1 = 15       # exact law: 1 while theta' sticks at 0 (d1 holds it), else 0
-N_PARAMS = 16
+KNEE = 16         # c of theta''s knee coordinate, rad/s (0: the integrator carries theta'; see coordinates)
+N_PARAMS = 17
 
 #: Fidelity levels, by code: ``flexible`` integrates all seven coordinates; ``quasistatic``
 #: and ``rigid`` integrate the rigid disk (w1 = w1' = 0 in the dynamics, no stiff bending mode
@@ -27,7 +28,8 @@ N_PARAMS = 16
 MODELS = ("flexible", "quasistatic", "rigid")
 FLEXIBLE, QUASISTATIC, RIGID = range(3)
 
-# State vector y of the integrator: rigid angles, bending mode, their rates, and
-# the work dissipated so far. x1, y1 are integrated; z1 = R sin(theta) is not.
+# State vector y: rigid angles, bending mode, their rates, and the work dissipated so far.
+# x1, y1 are integrated; z1 = R sin(theta) is not. The integrator carries theta' in slot
+# THETADOT as its knee coordinate (pipeline.physics.coordinates; theta' itself when KNEE = 0).
 X1, Y1, PHI, THETA, PSI, W1, PHIDOT, THETADOT, PSIDOT, W1DOT, DISSIPATED = range(11)
 N_STATE = 11
