@@ -59,10 +59,13 @@ def knee_stretch(thetadot, p):
 def knee_rate(u, p):
     """theta' (rad/s) from its knee coordinate ``u``: the root of theta' + c tanh(theta' / w) = u.
 
-    Outside the knee (|u| >= c + 20 w) tanh is +-1 to the last bit and theta' = u -+ c.
-    Inside, Newton's method on x = theta' / w from ``max(v / (1 + k), v - k)`` (v = |u| / w,
-    k = c / w), a point left of the root: x + k tanh(x) is increasing and concave for
-    x >= 0, so the iterates rise monotonically to the root.
+    In x = |theta'| / w, v = |u| / w, k = c / w the root of f(x) = x + k tanh(x) - v lies
+    between ``x_slip = max(v - k, v / (1 + k))`` (f <= 0: tanh x <= min(1, x)) and, for
+    v < k, ``x_knee = atanh(v / k)`` (f = x_knee >= 0). Newton's method starts from x_knee
+    where f' = 1 + k sech^2 > 2 there (deep in the knee: relative error 1 / (k sech^2 x),
+    and f, f' come without a tanh), else from x_slip, and is held inside the bracket by
+    bisection: 1-3 tanh per call deep in the knee, up to ~15 at its edge (x ~ 7). Beyond the knee (v >= k + 20) tanh is +-1 to the last bit
+    and x = v - k exactly.
     """
     c = p[KNEE]
     if c == 0.0:
@@ -71,15 +74,31 @@ def knee_rate(u, p):
     k = c / w
     v = abs(u) / w
     if v >= k + SATURATION:
-        x = v - k
+        return math.copysign((v - k) * w, u)
+    lo = max(v - k, v / (1.0 + k))
+    hi = v
+    if v < k and k * (1.0 - (v / k) ** 2) > 1.0:
+        x = hi = math.atanh(v / k)
+        fx, dfx = x, 1.0 + k * (1.0 - (v / k) ** 2)
     else:
-        x = max(v / (1.0 + k), v - k)
-        for _ in range(100):
-            t = math.tanh(x)
-            step = (v - x - k * t) / (1.0 + k * (1.0 - t * t))
-            x += step
-            if not step > 4e-16 * x:
-                break
+        x = lo
+        t = math.tanh(x)
+        fx, dfx = x + k * t - v, 1.0 + k * (1.0 - t * t)
+    for _ in range(100):
+        if abs(fx) <= 4e-16 * v:  # f is exact to its rounding: theta' to eps |u| / (du/dtheta')
+            break
+        x_new = x - fx / dfx
+        if not lo <= x_new <= hi:
+            x_new = 0.5 * (lo + hi)
+        if abs(x_new - x) <= 4e-16 * x_new:
+            return math.copysign(x_new * w, u)
+        x = x_new
+        t = math.tanh(x)
+        fx, dfx = x + k * t - v, 1.0 + k * (1.0 - t * t)
+        if fx < 0.0:
+            lo = x
+        else:
+            hi = x
     return math.copysign(x * w, u)
 
 

@@ -30,11 +30,14 @@ width   theta    phi'     psi'     w1       Fz (*)    steps   RHS evaluations
 ====== ======== ======== ======== ======== ========  ======= ===============
 
 (*) from t = 10 ms on: the exact law starts stuck (theta' = 0 held), the smooth law gets
-there within a few 1/lambda (3.6e-2 over the whole run, at t = 0). Below 1e-7 the Fz
-distance stops falling: it is the smooth run's own Fz error at rtol 1e-10 (Fz moves with
-theta' / width where theta' sticks). The default 1e-7 rad/s puts theta, phi', psi', w1 and
-Fz within 3e-5 of the sgn limit at the cost of a width of 1e-5, with theta' resolved to 1e-3
-of the width (:data:`pipeline.simulation.KNEE_RESOLUTION`).
+there within a few 1/lambda (3.6e-2 over the whole run, at t = 0). In this study the
+integrator still carried theta' itself, and below 1e-7 the Fz distance stopped falling at the
+smooth run's own Fz error at rtol 1e-10 (7e-6: Fz moves with theta' / width where theta'
+sticks). It now carries theta''s knee coordinate (:mod:`pipeline.physics.coordinates`): Fz's
+own error at rtol 1e-10 is 2e-7, and the change from width 1e-8 to 1e-9 fell from 1.8e-5 to
+3.2e-6 (``euler-disk stress``), at 14,077-14,639 steps for widths 1e-7 to 1e-9. The default
+1e-7 rad/s puts theta, phi', psi', w1 and Fz within 3e-5 of the sgn limit at the cost of a
+width of 1e-5.
 """
 import math
 
