@@ -119,8 +119,13 @@ def absolute_tolerance(scene, y0, rtol):
     sag m g / K_w for w1; the larger of sqrt(g / R) and the starting rates for the rates),
     so errors are relative to each signal's size; with the smooth friction law and d1 > 0
     the atol of theta''s knee coordinate u (the integrator's THETADOT slot) is at most
-    ``KNEE_RESOLUTION`` x (w + c): theta' to that fraction of the width w where it sticks
-    (du / dtheta' = (w + c) / w there, :mod:`pipeline.physics.coordinates`).
+    ``KNEE_RESOLUTION`` x width: theta' to that fraction of the width w while it slips
+    (du / dtheta' = 1), and c / w times finer where it sticks
+    (:mod:`pipeline.physics.coordinates`). Measured on the paper's pseudosteady scene, largest
+    error of theta, phi', w1, Fz against rtol 1e-13: 7.1e-2, 2.3e-3, 1.3e-6, 1.2e-7, 1.4e-8 at
+    rtol 1e-4, 1e-6, 1e-7, 1e-8, 1e-10; with the cap at 1e-3 (w + c) instead (the knee's span
+    in u) the integrator stepped across theta''s fast passages through the knee at loose
+    tolerances: 1.5e-1, 2.0e-2, 8.3e-3, 1.3e-5, 1.7e-7.
     """
     disk = scene.disk
     sag = disk.mass * scene.g / disk.stiffness  # static bending under the weight, m
@@ -135,8 +140,7 @@ def absolute_tolerance(scene, y0, rtol):
     scales[P.DISSIPATED] = disk.mass * scene.g * disk.R
     atol = rtol * scales
     if scene.friction.sign == "smooth" and scene.dissipation.d[0] > 0.0:
-        knee = physics.parameter_vector(scene)[P.KNEE]
-        atol[P.THETADOT] = min(atol[P.THETADOT], KNEE_RESOLUTION * (scene.friction.width + knee))
+        atol[P.THETADOT] = min(atol[P.THETADOT], KNEE_RESOLUTION * scene.friction.width)
     return atol
 
 

@@ -10,10 +10,13 @@ carries theta' as its *knee coordinate*
     u = theta' + c tanh(theta' / w),        du / dtheta' = 1 + (c / w) sech^2(theta' / w),
 
 which is theta' shifted by -+c outside the knee and theta' stretched by c / w inside it:
-the knee spans ~c in u instead of w in theta'. The stiffness there falls by the same
-factor (to ~d1 / (I c), a few hundred 1/s), and an error in u is an error c / w times
-smaller in theta'. The map is exact and monotone; only the state the integrator sees
-changes, not the equations. ``c = KNEE_SPREAD sqrt(g / R)`` (the disk's rolling rate; the
+the knee spans ~c in u instead of w in theta'. The stiffness is unchanged (an eigenvalue does
+not depend on the coordinates), but over a Rosenbrock step the d1 term is nearly linear in u
+where in theta' it bends across the knee within the step, and an error in u is an error
+c / w times smaller in theta'. The map is exact and monotone; only the state the integrator
+sees changes, not the equations. On the paper's pseudosteady scene the largest error of theta,
+phi', w1 and Fz at the default rtol 1e-10 fell from 6.9e-6 to 1.4e-8, and 1e-6 takes rtol 1e-7
+(1.7e5 RHS evaluations) instead of ~5e-12 (3.0e5). ``c = KNEE_SPREAD sqrt(g / R)`` (the disk's rolling rate; the
 parameter ``KNEE``); with the exact law, or d1 = 0, c = 0 and u is theta' itself.
 
 The other friction rates (omega.a2, omega.a3) are combinations of several states; their
@@ -29,9 +32,9 @@ from .friction import SATURATION, SMOOTH
 from .parameters import KNEE, SIGN_WIDTH, THETADOT
 
 #: c / sqrt(g / R): the knee's spread in u relative to the disk's rolling rate. Measured on the
-#: paper's pseudosteady and nonsteady scenes (c = 0.003, 0.01, 0.03 rad/s, rtol 1e-8 to 1e-10):
-#: all three reach a largest error of 1e-6 at 1.3-1.9x fewer RHS evaluations than theta' itself,
-#: 0.01-0.03 best; 1e-2 gives c = 0.044 rad/s on the paper's disk.
+#: paper's pseudosteady and nonsteady scenes (c = 0.003, 0.01, 0.03 rad/s, rtol 1e-8 to 1e-10,
+#: an earlier atol): all three reached a largest error of 1e-6 at 1.3-1.9x fewer RHS evaluations
+#: than theta' itself, 0.01-0.03 best; 1e-2 gives c = 0.044 rad/s on the paper's disk.
 KNEE_SPREAD = 1e-2
 
 
