@@ -123,6 +123,18 @@ MIN_SPAN = 0.99
 #: Skip a method's remaining (tighter) tolerances once one of its runs took longer, s.
 SCIPY_CAP_S = 30.0
 QUICK_SCIPY_CAP_S = 10.0
+#: A single scipy run is stopped after this long, s (it reports ``over the wall cap`` and is
+#: scored on the samples it reached, i.e. invalid): explicit methods on a stiff knee can take
+#: hours (RK45 at rtol 1e-3 on the paper's scene: 125 s carrying theta', over 10 min on its
+#: knee coordinate).
+SCIPY_RUN_CAP_S = 180.0
+QUICK_SCIPY_RUN_CAP_S = 30.0
+#: RHS calls between two looks at the clock.
+_CLOCK_EVERY = 4096
+
+
+class _OverTime(Exception):
+    """Raised inside ``solve_ivp``'s right-hand side when a run passes its wall cap."""
 QUICK_T_END = 0.5
 
 _DECADES = [10.0 ** -k for k in range(3, 13)]            # 1e-3 .. 1e-12
@@ -305,11 +317,14 @@ class ScipyProblem:
         n = int(math.floor(scene.t_end * self.fs + 1e-9)) + 1
         self.t_eval = np.arange(n) * (1.0 / self.fs)  # the project's sample times k * dt
         self.calls = self.event_calls = 0
+        self.deadline = math.inf  # perf_counter() time at which a run is stopped
         rhs, p = physics.rhs, self.p.copy()  # p: this run's parameters (switching changes its signs)
         self.p_run = p
 
         def f(t, y):
             self.calls += 1
+            if self.calls % _CLOCK_EVERY == 0 and time.perf_counter() > self.deadline:
+                raise _OverTime
             out = np.empty(P.N_STATE)
             rhs(t, y, p, out)
             return out
@@ -350,8 +365,11 @@ class ScipyProblem:
         sample_signals(Y, self.p, self.fs)
         return time.perf_counter() - tick
 
-    def solve(self, method, rtol):
+    def solve(self, method, rtol, *, wall_cap=math.inf):
         """One run of ``solve_ivp`` calls; return ``(sol, seconds, rhs_calls, n_warnings)``.
+
+        A run still going after ``wall_cap`` seconds is stopped: ``status`` -1, ``message``
+        ``"over the wall cap"``, the samples of its finished segments kept.
 
         ``sol`` has ``t``, ``y`` (the samples, joined over the segments), ``status`` (1: the
         theta_min stop, 0: t_end, -1: failure), ``message``, ``nfev``, ``njev``, ``nlu``
@@ -367,12 +385,17 @@ class ScipyProblem:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             tick = time.perf_counter()
+            self.deadline = tick + wall_cap
             switching.start(y, p)
             pieces, n_kept = [(0, p.copy())], 0
             while True:
                 t_eval = self.t_eval[np.searchsorted(self.t_eval, t):]
-                seg = solve_ivp(self.f, (t, self.scene.t_end), y, method=method, t_eval=t_eval, rtol=rtol,
-                                atol=atol, events=self.events)
+                try:
+                    seg = solve_ivp(self.f, (t, self.scene.t_end), y, method=method, t_eval=t_eval, rtol=rtol,
+                                    atol=atol, events=self.events)
+                except _OverTime:
+                    status, message = -1, "over the wall cap"
+                    break
                 for key in counts:
                     counts[key] += int(getattr(seg, key))
                 ts.append(np.asarray(seg.t))
@@ -391,6 +414,8 @@ class ScipyProblem:
                     status, message = -1, "friction_chatter"
                     break
             seconds = time.perf_counter() - tick
+            self.deadline = math.inf
+        ts, ys = ts or [np.empty(0)], ys or [np.empty((P.N_STATE, 0))]
         sol = types.SimpleNamespace(t=np.concatenate(ts), y=np.concatenate(ys, axis=1), status=status,
                                     message=message, segments=len(ts), pieces=pieces, **counts)
         return sol, seconds, self.calls, len(caught)
@@ -417,10 +442,11 @@ def _scipy_stop_reason(sol):
     return f"failed: {sol.message}"
 
 
-def first_run_scipy(problem, method, rtol):
-    """``solve_ivp(method)`` at ``rtol``, run once: a :class:`Point` (row as :func:`first_run_ours`,
-    plus ``nfev``, ``njev``, ``nlu``, and ``warnings`` when there were any)."""
-    sol, first, calls, n_warn = problem.solve(method, rtol)
+def first_run_scipy(problem, method, rtol, *, wall_cap=math.inf):
+    """``solve_ivp(method)`` at ``rtol``, run once (stopped after ``wall_cap`` s): a :class:`Point`
+    (row as :func:`first_run_ours`, plus ``nfev``, ``njev``, ``nlu``, and ``warnings`` when there
+    were any)."""
+    sol, first, calls, n_warn = problem.solve(method, rtol, wall_cap=wall_cap)
     row = {
         "tolerance": float(rtol), "seconds_all": [first], "rhs_evals": int(calls), "nfev": int(sol.nfev),
         "njev": int(sol.njev), "nlu": int(sol.nlu), "t_stop_s": float(sol.t[-1]) if sol.t.size else 0.0,
@@ -430,7 +456,7 @@ def first_run_scipy(problem, method, rtol):
         row["segments"] = sol.segments
     if n_warn:
         row["warnings"] = n_warn
-    return Point(row, problem.signals(sol), lambda: problem.solve(method, rtol)[1], project=False)
+    return Point(row, problem.signals(sol), lambda: problem.solve(method, rtol, wall_cap=wall_cap)[1], project=False)
 
 
 # ----------------------------------------------------------------------------- reference
@@ -549,6 +575,7 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
     problem.warm_up()
     ref, ref_info = reference(scene, problem, quick=quick, progress=progress)
     cap = QUICK_SCIPY_CAP_S if quick else SCIPY_CAP_S
+    run_cap = QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S
     methods = {}
     for method in METHODS:
         points, skipped, slow = [], [], None
@@ -559,7 +586,7 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
             if method in PROJECT_METHODS:
                 pt = first_run_ours(scene, rtol, method=PROJECT_METHODS[method])
             else:
-                pt = first_run_scipy(problem, method, rtol)
+                pt = first_run_scipy(problem, method, rtol, wall_cap=run_cap)
             row = _score(pt.row, pt.signals, ref)
             pt.signals = None  # scored: the timing rounds need only the row
             if row["seconds_all"][0] > cap:
@@ -968,7 +995,8 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
         "settings": {
             "repeats": repeats, "tolerances": grid, "error_signals": list(ERROR_SIGNALS),
             "targets": [target_key(t) for t in TARGETS], "reference_rtol": REF_RTOL,
-            "scipy_cap_s": QUICK_SCIPY_CAP_S if quick else SCIPY_CAP_S, "min_span": MIN_SPAN,
+            "scipy_cap_s": QUICK_SCIPY_CAP_S if quick else SCIPY_CAP_S,
+            "scipy_run_cap_s": QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S, "min_span": MIN_SPAN,
             "error": "per signal max_k |x_k - x_ref,k| / max_k |x_ref,k| over the samples both runs hold; "
                      "the run's error is the max over the signals",
             "seconds": "ours: median of stats['run_s'] (kernel compiled/loaded before); scipy: median wall time "

@@ -132,3 +132,18 @@ def test_scipy_follows_the_exact_friction_law_segment_by_segment():
     assert row["segments"] > 30 and abs(sol.segments - row["segments"]) <= 4
     errors, n = bench.signal_errors(problem.signals(sol), ours)
     assert n == len(ours["t"]) and errors["theta"] < 1e-9 and errors["phidot"] < 1e-9, errors
+
+
+def test_a_scipy_run_past_its_wall_cap_is_stopped_and_scored_invalid():
+    """RK45 on the stiff knee takes minutes; the cap stops it with a named reason."""
+    scene = make_scene("tiny_capped", t_end=0.5)
+    problem = bench.ScipyProblem(scene)
+    problem.warm_up()
+    sol, _, calls, _ = problem.solve("RK45", 1e-6, wall_cap=0.2)  # it would take ~4 s
+    assert sol.status == -1 and sol.message == "over the wall cap" and calls >= bench._CLOCK_EVERY
+    assert sol.t.size == sol.y.shape[1] and sol.y.shape[0] == bench.P.N_STATE
+    assert problem.deadline == math.inf  # the next run is not cut short
+    pt = bench.first_run_scipy(problem, "RK45", 1e-6, wall_cap=0.2)
+    assert pt.row["stop_reason"] == "failed: over the wall cap"
+    ref = bench.first_run_ours(scene, 1e-10).signals
+    assert not bench._score(pt.row, pt.signals, ref)["valid"]
