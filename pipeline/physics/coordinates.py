@@ -16,8 +16,9 @@ where in theta' it bends across the knee within the step, and an error in u is a
 c / w times smaller in theta'. The map is exact and monotone; only the state the integrator
 sees changes, not the equations. On the paper's pseudosteady scene the largest error of theta,
 phi', w1 and Fz at the default rtol 1e-10 fell from 6.9e-6 to 1.4e-8, and 1e-6 takes rtol 1e-7
-(1.7e5 RHS evaluations) instead of ~5e-12 (3.0e5). ``c = KNEE_SPREAD sqrt(g / R)`` (the disk's rolling rate; the
-parameter ``KNEE``); with the exact law, or d1 = 0, c = 0 and u is theta' itself.
+(1.7e5 RHS evaluations) instead of ~5e-12 (3.0e5). ``c = KNEE_SPREAD sqrt(g / R)`` (the
+disk's rolling rate; the parameter ``KNEE``); with the exact law, or d1 = 0, c = 0 and u is
+theta' itself.
 
 The other friction rates (omega.a2, omega.a3) are combinations of several states; their
 knees are handled by the Jacobian's difference increments instead
@@ -67,8 +68,8 @@ def knee_rate(u, p):
     v < k, ``x_knee = atanh(v / k)`` (f = x_knee >= 0). Newton's method starts from x_knee
     where f' = 1 + k sech^2 > 2 there (deep in the knee: relative error 1 / (k sech^2 x),
     and f, f' come without a tanh), else from x_slip, and is held inside the bracket by
-    bisection: 1-3 tanh per call deep in the knee, up to ~15 at its edge (x ~ 7). Beyond the knee (v >= k + 20) tanh is +-1 to the last bit
-    and x = v - k exactly.
+    bisection: 1-3 tanh per call deep in the knee, up to ~15 at its edge (x ~ 7). Beyond the
+    knee (v >= k + 20) tanh is +-1 to the last bit and x = v - k exactly.
     """
     c = p[KNEE]
     if c == 0.0:
