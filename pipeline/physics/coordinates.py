@@ -47,15 +47,15 @@ def knee_offset(sign_law, width, d1, g, radius):
 
 
 @numba.njit(cache=True)
-def knee_stretch(thetadot, p):
-    """du / dtheta' = 1 + (c / w) sech^2(theta' / w) at ``thetadot`` (rad/s); 1 without the knee."""
+def knee_stretch(u, thetadot, p):
+    """du / dtheta' = 1 + (c / w) sech^2(theta' / w) at ``thetadot`` = :func:`knee_rate` (``u``), rad/s.
+
+    tanh(theta' / w) is (u - theta') / c there, so no tanh is evaluated; 1 without the knee.
+    """
     c = p[KNEE]
-    if c == 0.0:
+    if c == 0.0 or abs(thetadot) >= SATURATION * p[SIGN_WIDTH]:
         return 1.0
-    z = thetadot / p[SIGN_WIDTH]
-    if abs(z) >= SATURATION:
-        return 1.0
-    t = math.tanh(z)
+    t = (u - thetadot) / c
     return 1.0 + (c / p[SIGN_WIDTH]) * (1.0 - t * t)
 
 

@@ -17,7 +17,8 @@ to eliminating the multipliers) gives a 4x4 symmetric positive-definite system
 
     M(q) u' = Q(q, u) - (inertia terms at u' = 0),
 
-and the multipliers of (13)-(15), the reaction force on the disk at P, follow
+block diagonal in (phi', psi') and (theta', w1'), written out in closed form in
+:func:`dynamics_at`; the multipliers of (13)-(15), the reaction force on the disk at P, follow
 from the centre-of-mass balance ``F = m a_G + m g e_z`` (newtons).
 """
 import math
@@ -33,10 +34,6 @@ from .parameters import (
     RADIUS, SIGN_LAW, SIGN_WIDTH, SLIP1, SLIP2, SLIP3, STICK1, STIFFNESS, THETA, THETA_MIN, THETADOT, W1, W1DOT,
     X1, Y1,
 )
-
-E_Z = (0.0, 0.0, 1.0)
-ZERO = (0.0, 0.0, 0.0)
-
 
 @numba.njit(cache=True)
 def motion(y, p):
@@ -99,123 +96,87 @@ def dynamics_at(y, thetadot, p):
     hold : float
         With the exact friction law while theta' sticks (``p[STICK1] == 1``): the moment about
         a1 that holds theta'' = 0, over d1 (stick lasts while |hold| <= 1); else 0.
+
+    Notes
+    -----
+    The Kane form of the module docstring, written out in the frame turned back by phi
+    (a1 = e_x, a2 = e_y, n = (0, -sin theta, cos theta)): nothing but the last rotation of
+    r1' and F depends on phi, and there the generalized mass matrix is block diagonal, the
+    pair (phi'', psi'') apart from the pair (theta'', w1''). Each block is a 2 x 2 solve;
+    the entries and loads, per unit mass, were reduced with sympy (sin^2 + cos^2 = 1).
+    ``tests/derivation.py`` derives the same motion independently, from the paper's
+    energies with the constraint multipliers.
     """
-    m, radius, g, k_w, beta = p[MASS], p[RADIUS], p[GRAVITY], p[STIFFNESS], p[DAMPING]
-    width = p[SIGN_WIDTH]
+    m, r, g, k_w, beta = p[MASS], p[RADIUS], p[GRAVITY], p[STIFFNESS], p[DAMPING]
     exact = p[SIGN_LAW] == EXACT
     stick = exact and p[STICK1] == 1.0
     flexible = p[MODEL] == FLEXIBLE
     w1 = y[W1] if flexible else 0.0
     dw = y[W1DOT] if flexible else 0.0
     dphi, dth, dpsi = y[PHIDOT], thetadot, y[PSIDOT]
-    a1, a2, n, rho = frame(y[PHI], y[THETA], radius)
-    st, ct = -rho[2] / radius, n[2]  # sin and cos of theta, without computing them again
-    om = angular_velocity(a1, n, dphi, dth, dpsi)
-    om_n = dot(om, n)
-    om_x_n = cross(om, n)
-    i1 = 0.25 * m * radius * radius
-    di = i1  # I3 - I1 for a thin disk
+    st, ct = math.sin(y[THETA]), math.cos(y[THETA])
+    rr = r * r
+    # The mass centre seen from P in the turned frame: (0, R ct - w1 st / 2, R st + w1 ct / 2), m;
+    # its theta-derivative (0, dyg, dzg) is the partial velocity of theta' and recurs below.
+    dzg = r * ct - 0.5 * st * w1
+    dyg = -(r * st + 0.5 * ct * w1)
 
-    # Partial angular velocities W_j, partial velocities of the mass centre G_j and of h' (H_j).
-    W = (E_Z, a1, n, ZERO)
-    H = (scale(w1, cross(E_Z, n)), scale(w1, cross(a1, n)), ZERO, n)
-    G = (
-        add(cross(rho, W[0]), scale(0.5, H[0])),
-        add(cross(rho, W[1]), scale(0.5, H[1])),
-        cross(rho, W[2]),
-        scale(0.5, H[3]),
-    )
-
-    # Accelerations with u' = 0 (velocity-dependent parts).
-    alpha0 = add(scale(dth * dphi, a2), scale(dpsi, om_x_n))
-    rho_dot = (
-        radius * (st * dth * a2[0] + ct * dphi * a1[0]),
-        radius * (st * dth * a2[1] + ct * dphi * a1[1]),
-        -radius * ct * dth,
-    )
-    v_dot0 = add(cross(rho_dot, om), cross(rho, alpha0))
-    h_ddot0 = add(scale(2.0 * dw, om_x_n), scale(w1, add(cross(alpha0, n), cross(om, om_x_n))))
-    a_g0 = add(v_dot0, scale(0.5, h_ddot0))
-    spin_rate0 = add(add(scale(i1, alpha0), scale(di * dot(alpha0, n), n)), scale(di * om_n, om_x_n))
-
-    # Generalized active forces: gravity, dissipative moment (Eq. 11), elastic and damping.
+    # Dissipative moment (Eq. 11) on the rates omega.a1, omega.a2, omega.a3.
     om1, om2, om3 = dth, -dpsi * st, dphi + dpsi * ct
     if exact:  # signs are constants of the segment; a sticking d1 term is solved for below
         s1 = 0.0 if stick else p[D1] * p[SLIP1]
         s2 = p[D2] * p[SLIP2]
         s3 = p[D3] * p[SLIP3]
     else:
+        width = p[SIGN_WIDTH]
         s1 = p[D1] * smooth_sign(om1, width) if p[D1] != 0.0 else 0.0
         s2 = p[D2] * smooth_sign(om2, width) if p[D2] != 0.0 else 0.0
         s3 = p[D3] * smooth_sign(om3, width) if p[D3] != 0.0 else 0.0
-    q_moment = (-s3, -s1, s2 * st - s3 * ct, -k_w * w1 - beta * dw)
     power = s1 * om1 + s2 * om2 + s3 * om3 + beta * dw * dw
 
-    def entry(j, k):  # generalized mass M_jk
-        return (m * dot(G[j], G[k]) + m / 12.0 * dot(H[j], H[k]) + i1 * dot(W[j], W[k])
-                + di * dot(W[j], n) * dot(W[k], n))
-
-    def load(j):  # generalized force minus the inertia forces at u' = 0
-        return (q_moment[j] - m * g * G[j][2]
-                - m * dot(G[j], a_g0) - m / 12.0 * dot(H[j], h_ddot0) - dot(W[j], spin_rate0))
-
-    m10, m21 = entry(1, 0), entry(2, 1)
+    # Generalized mass per unit mass (m^2; m for the w1 coupling, 1 for w1 itself) and loads per
+    # unit mass (generalized force minus the inertia forces at u' = 0).
+    m00 = 0.25 * rr * (5.0 * ct * ct + 1.0) - r * ct * st * w1 + st * st * w1 * w1 / 3.0
+    m20 = 0.5 * r * (3.0 * r * ct - st * w1)
+    m22 = 1.5 * rr
+    m11 = 1.25 * rr + w1 * w1 / 3.0
+    m31 = 0.5 * r
+    m33 = 1.0 / 3.0
+    l0 = (dth * (0.5 * rr * st * dpsi + dphi * (2.5 * rr * ct * st + r * w1 * (2.0 * ct * ct - 1.0)
+                                                 - 2.0 / 3.0 * ct * st * w1 * w1))
+          + dphi * dw * st * (r * ct - 2.0 / 3.0 * st * w1) - s3 / m)
+    l2 = dphi * (dth * (2.5 * rr * st + r * ct * w1) + r * st * dw) + (s2 * st - s3 * ct) / m
+    l1 = (dphi * dphi * (ct * st * w1 * w1 / 3.0 - 1.25 * rr * ct * st - r * w1 * (ct * ct - 0.5))
+          - dphi * dpsi * (1.5 * rr * st + 0.5 * r * ct * w1) - 2.0 / 3.0 * dth * dw * w1
+          - g * dzg - s1 / m)
     if flexible:
-        mass_w = (entry(3, 0), entry(3, 1), entry(3, 2), entry(3, 3))
-        load_w = load(3)
+        l3 = (dphi * dphi * (st * st * w1 / 3.0 - 0.5 * r * ct * st) - 0.5 * r * st * dphi * dpsi
+              + dth * dth * w1 / 3.0 - 0.5 * g * ct - (beta * dw + k_w * w1) / m)
     else:  # the rigid disk: w1'' = 0 decouples from the three rotations
-        mass_w = (0.0, 0.0, 0.0, 1.0)
-        load_w = 0.0
-    load_theta = load(1)
-    if stick:  # theta'' = 0: the theta row and column decouple, d1 supplies what it takes
-        udot = solve_spd4((entry(0, 0), 0.0, 1.0, entry(2, 0), 0.0, entry(2, 2), mass_w[0], 0.0, mass_w[2],
-                           mass_w[3]), (load(0), 0.0, load(2), load_w))
-        needed = m10 * udot[0] + m21 * udot[2] + mass_w[1] * udot[3] - load_theta
-        hold = -needed / p[D1]
+        m31, m33, l3 = 0.0, 1.0, 0.0
+
+    det_a = rr * st * st * (0.375 * rr + 0.25 * w1 * w1)  # m00 m22 - m20^2, without the cancellation
+    ddphi = (m22 * l0 - m20 * l2) / det_a
+    ddpsi = (m00 * l2 - m20 * l0) / det_a
+    if stick:  # theta'' = 0: the theta row decouples, d1 supplies what it takes
+        ddth = 0.0
+        ddw = l3 / m33
+        hold = m * (l1 - m31 * ddw) / p[D1]
     else:
-        udot = solve_spd4((entry(0, 0), m10, entry(1, 1), entry(2, 0), m21, entry(2, 2)) + mass_w,
-                          (load(0), load_theta, load(2), load_w))
+        det_b = m11 * m33 - m31 * m31
+        ddth = (m33 * l1 - m31 * l3) / det_b
+        ddw = (m11 * l3 - m31 * l1) / det_b
         hold = 0.0
 
-    a_g = a_g0
-    for j in range(4):
-        a_g = add(a_g, scale(udot[j], G[j]))
-    force = (m * a_g[0], m * a_g[1], m * (a_g[2] + g))
-    return (udot[0], udot[1], udot[2], udot[3]), cross(rho, om), force, power, hold
-
-
-@numba.njit(cache=True)
-def solve_spd4(a, b):
-    """Solve a 4x4 symmetric positive-definite system by Cholesky, on scalars (no allocation).
-
-    Parameters
-    ----------
-    a : tuple of 10 floats
-        Lower triangle by rows: a00, a10, a11, a20, a21, a22, a30, a31, a32, a33.
-    b : tuple of 4 floats
-        Right-hand side.
-
-    Returns
-    -------
-    tuple of 4 floats
-    """
-    a00, a10, a11, a20, a21, a22, a30, a31, a32, a33 = a
-    l00 = math.sqrt(a00)
-    l10, l20, l30 = a10 / l00, a20 / l00, a30 / l00
-    l11 = math.sqrt(a11 - l10 * l10)
-    l21, l31 = (a21 - l20 * l10) / l11, (a31 - l30 * l10) / l11
-    l22 = math.sqrt(a22 - l20 * l20 - l21 * l21)
-    l32 = (a32 - l30 * l20 - l31 * l21) / l22
-    l33 = math.sqrt(a33 - l30 * l30 - l31 * l31 - l32 * l32)
-    z0 = b[0] / l00
-    z1 = (b[1] - l10 * z0) / l11
-    z2 = (b[2] - l20 * z0 - l21 * z1) / l22
-    z3 = (b[3] - l30 * z0 - l31 * z1 - l32 * z2) / l33
-    x3 = z3 / l33
-    x2 = (z2 - l32 * x3) / l22
-    x1 = (z1 - l21 * x2 - l31 * x3) / l11
-    x0 = (z0 - l10 * x1 - l20 * x2 - l30 * x3) / l00
-    return x0, x1, x2, x3
+    # r1' and the reaction F = m a_G + m g e_z in the turned frame, then turned by phi.
+    v0, v1, v2 = -r * (ct * dphi + dpsi), -r * st * dth, r * ct * dth
+    f0 = m * (dphi * (2.0 * r * st * dth + ct * dth * w1 + st * dw) - ddphi * dzg - r * ddpsi)
+    f1 = m * (ddth * dyg - (dphi * dphi + dth * dth) * dzg - r * dphi * dpsi - ct * dth * dw - 0.5 * st * ddw)
+    f2 = m * (g + ddth * dzg + dth * dth * dyg + 0.5 * ct * ddw - st * dth * dw)
+    sphi, cphi = math.sin(y[PHI]), math.cos(y[PHI])
+    velocity = (cphi * v0 - sphi * v1, sphi * v0 + cphi * v1, v2)
+    force = (cphi * f0 - sphi * f1, sphi * f0 + cphi * f1, f2)
+    return (ddphi, ddth, ddpsi, ddw), velocity, force, power, hold
 
 
 @numba.njit(cache=True)
@@ -231,7 +192,7 @@ def rhs(t, y, p, dydt):
     dydt[PSI] = y[PSIDOT]
     dydt[W1] = y[W1DOT]
     dydt[PHIDOT] = udot[0]
-    dydt[THETADOT] = udot[1] * knee_stretch(dth, p)
+    dydt[THETADOT] = udot[1] * knee_stretch(y[THETADOT], dth, p)
     dydt[PSIDOT] = udot[2]
     dydt[W1DOT] = udot[3]
     dydt[DISSIPATED] = power
