@@ -37,6 +37,9 @@ from .parameters import KNEE, SIGN_WIDTH, THETADOT
 #: an earlier atol): all three reached a largest error of 1e-6 at 1.3-1.9x fewer RHS evaluations
 #: than theta' itself, 0.01-0.03 best; 1e-2 gives c = 0.044 rad/s on the paper's disk.
 KNEE_SPREAD = 1e-2
+#: Most Newton iterations of :func:`knee_rate` (the bisection fallback halves the bracket
+#: each time, so this also bounds the worst case at the bracket's rounding).
+KNEE_ITERATIONS = 64
 
 
 def knee_offset(sign_law, width, d1, g, radius):
@@ -65,11 +68,13 @@ def knee_rate(u, p):
 
     In x = |theta'| / w, v = |u| / w, k = c / w the root of f(x) = x + k tanh(x) - v lies
     between ``x_slip = max(v - k, v / (1 + k))`` (f <= 0: tanh x <= min(1, x)) and, for
-    v < k, ``x_knee = atanh(v / k)`` (f = x_knee >= 0). Newton's method starts from x_knee
-    where f' = 1 + k sech^2 > 2 there (deep in the knee: relative error 1 / (k sech^2 x),
-    and f, f' come without a tanh), else from x_slip, and is held inside the bracket by
-    bisection: 1-3 tanh per call deep in the knee, up to ~15 at its edge (x ~ 7). Beyond the
-    knee (v >= k + 20) tanh is +-1 to the last bit and x = v - k exactly.
+    v < k, ``x_knee = atanh(v / k)`` (f = x_knee >= 0). Deep in the knee (f' = 1 + k sech^2 > 2
+    at x_knee) one Halley step from x_knee, where f, f', f'' come without a tanh, is within
+    ~(k sech^2)^-3 of the root; elsewhere Newton's method starts from x_slip, held inside the
+    bracket by bisection. f is concave, |f'' / 2 f'| <= 1, so once a Newton step is below 1e-9 x
+    the next iterate is exact to rounding and is returned without another tanh: one tanh per
+    call deep in the knee, up to ~15 at its edge (x ~ 7). Beyond the knee (v >= k + 20) tanh
+    is +-1 to the last bit and x = v - k exactly.
     """
     c = p[KNEE]
     if c == 0.0:
@@ -81,28 +86,32 @@ def knee_rate(u, p):
         return math.copysign((v - k) * w, u)
     lo = max(v - k, v / (1.0 + k))
     hi = v
-    if v < k and k * (1.0 - (v / k) ** 2) > 1.0:
-        x = hi = math.atanh(v / k)
-        fx, dfx = x, 1.0 + k * (1.0 - (v / k) ** 2)
+    t = v / k
+    sech2 = 1.0 - t * t
+    if v < k and k * sech2 > 1.0:
+        hi = math.atanh(t)
+        df = 1.0 + k * sech2
+        ddf = -2.0 * k * sech2 * t
+        x = hi - 2.0 * hi * df / (2.0 * df * df - hi * ddf)
+        if not lo <= x <= hi:
+            x = 0.5 * (lo + hi)
     else:
         x = lo
+    for _ in range(KNEE_ITERATIONS):
         t = math.tanh(x)
-        fx, dfx = x + k * t - v, 1.0 + k * (1.0 - t * t)
-    for _ in range(100):
+        fx = x + k * t - v
         if abs(fx) <= 4e-16 * v:  # f is exact to its rounding: theta' to eps |u| / (du/dtheta')
             break
-        x_new = x - fx / dfx
-        if not lo <= x_new <= hi:
-            x_new = 0.5 * (lo + hi)
-        if abs(x_new - x) <= 4e-16 * x_new:
-            return math.copysign(x_new * w, u)
-        x = x_new
-        t = math.tanh(x)
-        fx, dfx = x + k * t - v, 1.0 + k * (1.0 - t * t)
         if fx < 0.0:
             lo = x
         else:
             hi = x
+        step = fx / (1.0 + k * (1.0 - t * t))
+        x_new = x - step
+        if abs(step) <= 1e-9 * x_new:
+            x = x_new
+            break
+        x = x_new if lo <= x_new <= hi else 0.5 * (lo + hi)
     return math.copysign(x * w, u)
 
 
