@@ -37,8 +37,7 @@ from .parameters import KNEE, SIGN_WIDTH, THETADOT
 #: an earlier atol): all three reached a largest error of 1e-6 at 1.3-1.9x fewer RHS evaluations
 #: than theta' itself, 0.01-0.03 best; 1e-2 gives c = 0.044 rad/s on the paper's disk.
 KNEE_SPREAD = 1e-2
-#: Most Newton iterations of :func:`knee_rate` (the bisection fallback halves the bracket
-#: each time, so this also bounds the worst case at the bracket's rounding).
+#: Cap on :func:`knee_rate`'s iterations, a guarantee of termination (at most ~18 are used).
 KNEE_ITERATIONS = 64
 
 
@@ -53,7 +52,8 @@ def knee_offset(sign_law, width, d1, g, radius):
 def knee_stretch(u, thetadot, p):
     """du / dtheta' = 1 + (c / w) sech^2(theta' / w) at ``thetadot`` = :func:`knee_rate` (``u``), rad/s.
 
-    tanh(theta' / w) is (u - theta') / c there, so no tanh is evaluated; 1 without the knee.
+    tanh(theta' / w) is (u - theta') / c there (to rounding: ~4 eps c / w relative at the knee's
+    edge, against ~eps c / w for tanh itself), so no tanh is evaluated; 1 without the knee.
     """
     c = p[KNEE]
     if c == 0.0 or abs(thetadot) >= SATURATION * p[SIGN_WIDTH]:
@@ -71,10 +71,11 @@ def knee_rate(u, p):
     v < k, ``x_knee = atanh(v / k)`` (f = x_knee >= 0). Deep in the knee (f' = 1 + k sech^2 > 2
     at x_knee) one Halley step from x_knee, where f, f', f'' come without a tanh, is within
     ~(k sech^2)^-3 of the root; elsewhere Newton's method starts from x_slip, held inside the
-    bracket by bisection. f is concave, |f'' / 2 f'| <= 1, so once a Newton step is below 1e-9 x
-    the next iterate is exact to rounding and is returned without another tanh: one tanh per
-    call deep in the knee, up to ~15 at its edge (x ~ 7). Beyond the knee (v >= k + 20) tanh
-    is +-1 to the last bit and x = v - k exactly.
+    bracket by bisection. f is concave and |f'' / 2 f'| <= 1, so once a Newton step is below
+    1e-9 x the next iterate is off by at most 1e-18 x^2, and x < 20 here: it is exact to
+    rounding and is returned without another tanh. One tanh per call deep in the knee, up to
+    ~18 at its edge (x ~ 7). Beyond the knee (v >= k + 20) tanh is +-1 to the last bit and
+    x = v - k (to u's rounding).
     """
     c = p[KNEE]
     if c == 0.0:

@@ -17,8 +17,8 @@ to eliminating the multipliers) gives a 4x4 symmetric positive-definite system
 
     M(q) u' = Q(q, u) - (inertia terms at u' = 0),
 
-block diagonal in (phi', psi') and (theta', w1'), written out in closed form in
-:func:`dynamics_at`; the multipliers of (13)-(15), the reaction force on the disk at P, follow
+in which only phi'' with psi'' and theta'' with w1'' are coupled (written out in closed form
+in :func:`dynamics_at`); the multipliers of (13)-(15), the reaction force on the disk at P, follow
 from the centre-of-mass balance ``F = m a_G + m g e_z`` (newtons).
 """
 import math
@@ -34,6 +34,7 @@ from .parameters import (
     RADIUS, SIGN_LAW, SIGN_WIDTH, SLIP1, SLIP2, SLIP3, STICK1, STIFFNESS, THETA, THETA_MIN, THETADOT, W1, W1DOT,
     X1, Y1,
 )
+
 
 @numba.njit(cache=True)
 def motion(y, p):
@@ -101,9 +102,10 @@ def dynamics_at(y, thetadot, p):
     -----
     The Kane form of the module docstring, written out in the frame turned back by phi
     (a1 = e_x, a2 = e_y, n = (0, -sin theta, cos theta)): nothing but the last rotation of
-    r1' and F depends on phi, and there the generalized mass matrix is block diagonal, the
-    pair (phi'', psi'') apart from the pair (theta'', w1''). Each block is a 2 x 2 solve;
-    the entries and loads, per unit mass, were reduced with sympy (sin^2 + cos^2 = 1).
+    r1' and F depends on phi, and there the generalized mass matrix couples only phi'' with
+    psi'' and theta'' with w1'' (block diagonal once ordered (phi, psi | theta, w1)): two 2 x 2
+    solves (while theta' sticks, theta'' = 0 and w1'' follows from its own row); the entries
+    and loads, per unit mass, were reduced with sympy (sin^2 + cos^2 = 1).
     ``tests/derivation.py`` derives the same motion independently, from the paper's
     energies with the constraint multipliers.
     """
@@ -134,8 +136,8 @@ def dynamics_at(y, thetadot, p):
         s3 = p[D3] * smooth_sign(om3, width) if p[D3] != 0.0 else 0.0
     power = s1 * om1 + s2 * om2 + s3 * om3 + beta * dw * dw
 
-    # Generalized mass per unit mass (m^2; m for the w1 coupling, 1 for w1 itself) and loads per
-    # unit mass (generalized force minus the inertia forces at u' = 0).
+    # Generalized mass per unit mass (in metres squared; metres for the w1 coupling, 1 for w1
+    # itself) and loads per unit mass (generalized force minus the inertia forces at u' = 0).
     m00 = 0.25 * rr * (5.0 * ct * ct + 1.0) - r * ct * st * w1 + st * st * w1 * w1 / 3.0
     m20 = 0.5 * r * (3.0 * r * ct - st * w1)
     m22 = 1.5 * rr
