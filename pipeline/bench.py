@@ -29,7 +29,12 @@ error-vs-evaluations are the SciML-style work-precision diagram.
   up to ``repeats`` runs (fewer for slow runs, see :func:`run_repeats`); RHS evaluations are
   counted in the wrapper, so they include the Jacobian's finite differences.
 * **Timing order**: each point is run once (and scored), then timed again round-robin over
-  the method's tolerances (:func:`time_rounds`), so its runs are spread over the sweep.
+  the method's tolerances (:func:`time_rounds`), so its runs are spread over the sweep; and
+  ours (``solver.method`` as the scene asks) runs one more round after each scipy method's
+  sweep, so its median spans the minutes in which scipy was timed. The
+  machine's speed drifts: in one process the same 16 s run took 0.063-0.068 s for 20 runs,
+  then 0.045 s from then on; the benchmark's pseudosteady ours, timed before scipy's methods
+  only, came out 1.5x slower than side by side with LSODA.
 * **Error** of a run: for each of theta, phi', w1 and Fz (recomputed from the sampled states
   by :func:`pipeline.simulation.sample_signals`), max over the samples both runs hold of
   |x - x_ref|, divided by max |x_ref|; the run's error is the largest of the four. A run
@@ -269,6 +274,11 @@ def time_rounds(points, repeats):
         for pt, n in zip(points, wanted):
             if k < n:
                 pt.row["seconds_all"].append(pt.again())
+    return set_medians(points)
+
+
+def set_medians(points):
+    """Set ``seconds`` (median), ``seconds_min`` and ``runs`` of each point from its ``seconds_all``."""
     for pt in points:
         times = pt.row["seconds_all"]
         pt.row.update(seconds=statistics.median(times), seconds_min=min(times), runs=len(times))
@@ -576,7 +586,7 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
     ref, ref_info = reference(scene, problem, quick=quick, progress=progress)
     cap = QUICK_SCIPY_CAP_S if quick else SCIPY_CAP_S
     run_cap = QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S
-    methods = {}
+    methods, ours_points = {}, []
     for method in METHODS:
         points, skipped, slow = [], [], None
         for rtol in tolerances[method]:
@@ -598,6 +608,12 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
         time_rounds(points, repeats)
         say(f"{scene.name}: {method:6s} timed: " + ", ".join(f"{pt.row['tolerance']:.0e} {pt.row['seconds']:.4f} s"
                                                            for pt in points))
+        if method == OURS:
+            ours_points = points
+        elif method in SCIPY_METHODS:  # one more round of ours, between scipy's sweeps
+            for pt in ours_points:
+                pt.row["seconds_all"].append(pt.again())
+            set_medians(ours_points)
         methods[method] = {"kind": "project" if method in PROJECT_METHODS else "scipy.integrate.solve_ivp",
                            "rows": [pt.row for pt in points], "skipped": skipped}
     ratio, detail = speedups(methods)

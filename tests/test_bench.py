@@ -1,6 +1,7 @@
 """Work-precision benchmark: a quick run on a tiny scene (no timed assertions)."""
 import json
 import math
+import statistics
 
 import pytest
 
@@ -31,6 +32,16 @@ def test_errors_fall_as_the_tolerance_tightens(quick_bench):
         errors = [r["error"] for r in rows]
         assert all(b < a for a, b in zip(errors, errors[1:])), (name, errors)
         assert errors[-1] < 1e-6
+
+
+def test_ours_is_timed_again_between_the_scipy_sweeps(quick_bench):
+    """Ours' runs span the scipy sweeps: one more run per point after each scipy method."""
+    result, _, _ = quick_bench
+    rows = result["scenes"]["tiny"]["methods"]["ours"]["rows"]
+    planned = [bench.Point(r, None, None, project=True).planned_runs(1) for r in rows]
+    for row, n in zip(rows, planned):
+        assert row["runs"] == len(row["seconds_all"]) == n + len(bench.SCIPY_METHODS)
+        assert row["seconds"] == statistics.median(row["seconds_all"])
 
 
 def test_same_algorithm_same_work(quick_bench):
