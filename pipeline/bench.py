@@ -31,10 +31,10 @@ error-vs-evaluations are the SciML-style work-precision diagram.
 * **Timing order**: each point is run once (and scored), then timed again round-robin over
   the method's tolerances (:func:`time_rounds`), so its runs are spread over the sweep; and
   ours (``solver.method`` as the scene asks) runs one more round after each scipy method's
-  sweep, so its median spans the minutes in which scipy was timed. The
-  machine's speed drifts: in one process the same 16 s run took 0.063-0.068 s for 20 runs,
-  then 0.045 s from then on; the benchmark's pseudosteady ours, timed before scipy's methods
-  only, came out 1.5x slower than side by side with LSODA.
+  sweep, so its median spans the minutes in which scipy was timed. The machine's speed
+  drifts: in one process the same 16 s run took 0.063-0.068 s for 20 runs, then 0.045 s from
+  then on; the benchmark's pseudosteady ours, timed before scipy's methods only, came out 1.5x
+  slower than side by side with LSODA.
 * **Error** of a run: for each of theta, phi', w1 and Fz (recomputed from the sampled states
   by :func:`pipeline.simulation.sample_signals`), max over the samples both runs hold of
   |x - x_ref|, divided by max |x_ref|; the run's error is the largest of the four. A run
@@ -136,14 +136,15 @@ SCIPY_RUN_CAP_S = 180.0
 QUICK_SCIPY_RUN_CAP_S = 30.0
 #: RHS calls between two looks at the clock.
 _CLOCK_EVERY = 4096
-
-
-class _OverTime(Exception):
-    """Raised inside ``solve_ivp``'s right-hand side when a run passes its wall cap."""
 QUICK_T_END = 0.5
 
 _DECADES = [10.0 ** -k for k in range(3, 13)]            # 1e-3 .. 1e-12
 _HALF_DECADES = [10.0 ** (-k / 2) for k in range(6, 25)]  # 1e-3, 3.2e-4, ..., 1e-12
+
+
+class _OverTime(Exception):
+    """Raised inside ``solve_ivp``'s right-hand side when a run passes its wall cap."""
+
 
 #: Tolerance grids of the full run (chosen to keep it within ~15 min on 2 cores).
 FULL_TOLERANCES = {

@@ -124,9 +124,9 @@ def absolute_tolerance(scene, y0, rtol):
     (:mod:`pipeline.physics.coordinates`). Measured on the paper's pseudosteady scene (with the
     generic Kane-form dynamics of the time), largest error of theta, phi', w1, Fz against rtol
     1e-13: 7.1e-2, 2.3e-3, 1.3e-6, 1.2e-7, 1.4e-8 at rtol 1e-4, 1e-6, 1e-7, 1e-8, 1e-10 (with the
-    closed-form dynamics: 3.9e-2, 3.9e-3, 1.3e-6, 1.2e-7, 7.0e-9); with the cap at 1e-3 (w + c) instead (the knee's span
-    in u) the integrator stepped across theta''s fast passages through the knee at loose
-    tolerances: 1.5e-1, 2.0e-2, 8.3e-3, 1.3e-5, 1.7e-7.
+    closed-form dynamics: 3.9e-2, 3.9e-3, 1.3e-6, 1.2e-7, 7.0e-9); with the cap at 1e-3 (w + c)
+    instead (the knee's span in u) the integrator stepped across theta''s fast passages through
+    the knee at loose tolerances: 1.5e-1, 2.0e-2, 8.3e-3, 1.3e-5, 1.7e-7.
     """
     disk = scene.disk
     sag = disk.mass * scene.g / disk.stiffness  # static bending under the weight, m
@@ -206,8 +206,8 @@ def simulate(scene, *, fs=None, progress=None):
     signals = sample_signals(physics.to_physical(Y[:k], p), p, fs, pieces=pieces)
     stats_out = dict(zip(rk.STATS, stats.tolist()), compile_s=compile_s, run_s=run_s, rtol=rtol,
                      atol=atol.tolist(), method=scene.solver.method, friction_segments=segments)
-    return Trajectory(signals=signals, fs=fs, stop_reason=reason, t_stop=float(t), final_state=physics.to_physical(y, p),
-                      stats=stats_out, checks=budget_checks(signals, p))
+    return Trajectory(signals=signals, fs=fs, stop_reason=reason, t_stop=float(t),
+                      final_state=physics.to_physical(y, p), stats=stats_out, checks=budget_checks(signals, p))
 
 
 def sample_signals(Y, p, fs, *, pieces=None):
