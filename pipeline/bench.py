@@ -751,14 +751,14 @@ def _drive(kernel, scene, rtol):
     n_samples = int(math.floor(scene.t_end * fs + 1e-9)) + 1
     Y = np.empty((n_samples, P.N_STATE))
     stats = np.zeros(rk.N_STATS, dtype=np.int64)
-    mode = rk.new_mode(scene.solver.method)
+    carry = rk.new_carry(scene.solver.method)
     tick = time.perf_counter()
-    kernel(0.0, y.copy(), 0.0, 0.0, p, rtol, atol, 1.0 / fs, 0, Y[:0], 0, stats.copy(), mode.copy())
+    kernel(0.0, y.copy(), 0.0, 0.0, p, rtol, atol, 1.0 / fs, 0, Y[:0], 0, stats.copy(), carry.copy())
     compile_s = time.perf_counter() - tick
     t, h, k, status = 0.0, 0.0, 0, rk.PAUSED
     tick = time.perf_counter()
     while status == rk.PAUSED:
-        status, t, h, k = kernel(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, STEPS_PER_CHUNK, stats, mode)
+        status, t, h, k = kernel(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, STEPS_PER_CHUNK, stats, carry)
     return time.perf_counter() - tick, [int(v) for v in stats], compile_s
 
 

@@ -172,10 +172,10 @@ def simulate(scene, *, fs=None, progress=None):
     n_samples = int(math.floor(scene.t_end * fs + 1e-9)) + 1
     Y = np.empty((n_samples, P.N_STATE))
     stats = np.zeros(rk.N_STATS, dtype=np.int64)
-    mode = rk.new_mode(scene.solver.method)
+    carry = rk.new_carry(scene.solver.method)
 
     tick = time.perf_counter()  # first call compiles (or loads the cache) on an empty interval
-    integrate_disk(0.0, y.copy(), 0.0, 0.0, p, rtol, atol, 1.0 / fs, 0, Y[:0], 0, stats.copy(), mode.copy())
+    integrate_disk(0.0, y.copy(), 0.0, 0.0, p, rtol, atol, 1.0 / fs, 0, Y[:0], 0, stats.copy(), carry.copy())
     compile_s = time.perf_counter() - tick
 
     t, h, k, status, reason = 0.0, 0.0, 0, rk.PAUSED, None
@@ -189,7 +189,7 @@ def simulate(scene, *, fs=None, progress=None):
         if budget <= 0:
             reason = rk.STATUS[rk.MAX_STEPS]
             break
-        status, t, h, k = integrate_disk(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, budget, stats, mode)
+        status, t, h, k = integrate_disk(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, budget, stats, carry)
         if status >= rk.EVENT0 + physics.STOP_EVENTS:  # a friction term switches: next segment
             segments[switching.switch(status - rk.EVENT0 - physics.STOP_EVENTS, y, p)] += 1
             pieces.append((k, p.copy()))

@@ -45,11 +45,16 @@ def test_ours_is_timed_again_between_the_scipy_sweeps(quick_bench):
 
 
 def test_same_algorithm_same_work(quick_bench):
-    """scipy's DOP853 on the same RHS and tolerances takes the steps ours takes held to DOP853."""
+    """scipy's DOP853 on the same RHS and tolerances does the work ours does held to DOP853.
+
+    Ours caps scipy's step proposal by the previous step's (pipeline.integrate.rk), so its
+    steps are no larger: its error is no larger and its RHS evaluations are within 10%.
+    """
     result, _, _ = quick_bench
     methods = result["scenes"]["tiny"]["methods"]
     for ours, theirs in zip(methods["ours_dop853"]["rows"], methods["DOP853"]["rows"]):
-        assert theirs["error"] == pytest.approx(ours["error"], rel=0.2)
+        assert theirs["error"] / 2 < ours["error"] <= 1.01 * theirs["error"]
+        assert ours["rhs_evals"] == pytest.approx(theirs["rhs_evals"], rel=0.1)
         assert ours["implicit_steps"] == 0
 
 
@@ -133,8 +138,10 @@ def test_scipy_follows_the_exact_friction_law_segment_by_segment():
     scene = make_scene("tiny_exact", t_end=0.5, friction={"sign": "exact"})
     problem = bench.ScipyProblem(scene)
     assert problem.switch_terms == [0, 1]  # d3 = 0 cannot switch
-    sol, _, calls, _ = problem.solve("DOP853", 1e-10)
-    ours = bench.first_run_ours(scene, 1e-10)
+    # rtol 1e-12: down to ~3e-11 either code can resolve one of the shortest sticks otherwise
+    # (Fz off by ~1e-3 against rtol 1e-13, with the same number of switches)
+    sol, _, calls, _ = problem.solve("DOP853", 1e-12)
+    ours = bench.first_run_ours(scene, 1e-12)
     row, ours = ours.row, ours.signals
     assert sol.status == 0 and calls > 0
     # the unbent start rings the bending mode and theta' sticks and slips ~16 times in 0.5 s;

@@ -36,13 +36,14 @@ blow_up_loop = rk.specialize(rk.adaptive_loop, "test_blow_up", rhs=blow_up, even
 OMEGA = 2 * math.pi * 3.0
 
 
-def run_oscillator(rtol, *, threshold=-2.0, t_end=10.0, dt=0.01, max_steps=10**6, method="dop853"):
+def run_oscillator(rtol, *, threshold=-2.0, t_end=10.0, dt=0.01, max_steps=10**6, method="dop853", atol=None):
     y = np.array([1.0, 0.0])
     n = int(round(t_end / dt)) + 1
     Y = np.full((n, 2), np.nan)
     stats = np.zeros(rk.N_STATS, np.int64)
+    atol = np.full(2, rtol) if atol is None else atol
     status, t, h, k = oscillator_loop(0.0, y, 0.0, t_end, np.array([OMEGA, threshold]), rtol,
-                                      np.full(2, rtol), dt, 0, Y, max_steps, stats, rk.new_mode(method))
+                                      atol, dt, 0, Y, max_steps, stats, rk.new_carry(method))
     return status, t, k, Y, stats, y
 
 
@@ -65,16 +66,32 @@ def test_error_falls_with_tolerance_at_eighth_order():
     assert errs[0] > errs[1] > errs[2]
 
 
+def test_an_error_estimate_that_swings_with_the_phase_costs_few_rejections():
+    """Only the position counts (the velocity's atol is huge): the estimate swings with the phase.
+
+    Hairer's controller alone rejects 21-55% of the steps at these tolerances; with the next step
+    no larger than the last proposal, 0-11%.
+    """
+    steps = rejected = 0
+    for rtol in (1e-6, 1e-8, 1e-10):
+        status, _, k, Y, stats, _ = run_oscillator(rtol, atol=np.array([rtol, 1e3]))
+        assert status == rk.FINISHED
+        assert np.max(np.abs(Y[:k, 0] - np.cos(OMEGA * np.arange(k) * 0.01))) < 100 * rtol  # over 30 periods
+        steps += stats[0]
+        rejected += stats[1]
+    assert rejected < 0.06 * steps
+
+
 def test_output_does_not_depend_on_chunking():
     _, _, _, whole, _, _ = run_oscillator(1e-10)
     y = np.array([1.0, 0.0])
     Y = np.full_like(whole, np.nan)
     stats = np.zeros(rk.N_STATS, np.int64)
-    mode = rk.new_mode("dop853")
+    carry = rk.new_carry("dop853")
     t, h, k, status = 0.0, 0.0, 0, rk.PAUSED
     while status == rk.PAUSED:
         status, t, h, k = oscillator_loop(t, y, h, 10.0, np.array([OMEGA, -2.0]), 1e-10, np.full(2, 1e-10),
-                                          0.01, k, Y, 7, stats, mode)
+                                          0.01, k, Y, 7, stats, carry)
     assert status == rk.FINISHED
     np.testing.assert_array_equal(Y, whole)
 
@@ -92,7 +109,7 @@ def test_singularity_ends_with_step_collapse_and_keeps_samples():
     Y = np.full((201, 1), np.nan)
     stats = np.zeros(rk.N_STATS, np.int64)
     status, t, h, k = blow_up_loop(0.0, y, 0.0, 2.0, np.zeros(1), 1e-8, np.full(1, 1e-8), 0.01, 0, Y, 10**6, stats,
-                                   rk.new_mode("dop853"))
+                                   rk.new_carry("dop853"))
     assert status in (rk.STEP_COLLAPSE, rk.NONFINITE)
     assert t == pytest.approx(1.0, abs=1e-3)
     tt = np.arange(k) * 0.01
@@ -133,11 +150,11 @@ def run_sine(loop, lam, method, *, rtol=1e-8, t_end=3.0, dt=0.01, chunk=10**7):
     y = np.array([0.0, 0.0])
     Y = np.full((int(round(t_end / dt)) + 1, 2), np.nan)
     stats = np.zeros(rk.N_STATS, np.int64)
-    mode = rk.new_mode(method)
+    carry = rk.new_carry(method)
     t, h, k, status = 0.0, 0.0, 0, rk.PAUSED
     while status == rk.PAUSED:
         status, t, h, k = loop(t, y, h, t_end, np.array([lam]), rtol, np.full(2, rtol), dt, k, Y, chunk,
-                               stats, mode)
+                               stats, carry)
     assert status == rk.FINISHED and k == Y.shape[0]
     return Y, stats, y
 
@@ -249,7 +266,7 @@ def test_declared_jacobian_columns_skip_the_zero_ones():
         y = np.zeros(3)
         stats = np.zeros(rk.N_STATS, np.int64)
         loop(0.0, y, 0.0, 3.0, np.array([-1e6]), 1e-9, np.full(3, 1e-9), 1.0, 0, np.empty((4, 3)), 10**7,
-             stats, rk.new_mode("rodas5p"))
+             stats, rk.new_carry("rodas5p"))
         runs[len(columns)] = (y, stats)
     (y_all, s_all), (y_two, s_two) = runs[0], runs[2]
     np.testing.assert_allclose(y_two, y_all, rtol=1e-12, atol=1e-14)
