@@ -730,8 +730,8 @@ with package_cache():
         dydt[P.DISSIPATED] += 0.0 * first[3]
 
     @numba.njit(cache=True)
-    def _theta_event_only(t, y, p, g):
-        """The stop on theta without the lift-off check (which evaluates ``motion`` per step)."""
+    def _theta_event_only(t, y, dydt, p, g):
+        """The stop on theta without the lift-off check (Fz from the rates, per step)."""
         g[0] = y[P.THETA] - p[P.THETA_MIN]
         g[1] = 1.0
 

@@ -15,7 +15,7 @@ def oscillator(t, y, p, dydt):
 
 
 @numba.njit(cache=True)
-def below_half(t, y, p, g):
+def below_half(t, y, dydt, p, g):
     g[0] = y[0] - p[1]
 
 
@@ -25,7 +25,7 @@ def blow_up(t, y, p, dydt):
 
 
 @numba.njit(cache=True)
-def never(t, y, p, g):
+def never(t, y, dydt, p, g):
     g[0] = 1.0
 
 

@@ -223,3 +223,25 @@ def test_coin_whose_pivot_sticks_finishes_in_few_steps():
     assert traj.stop_reason == "t_end"
     assert traj.stats["steps"] < 10_000
     assert traj.stats["implicit_steps"] > 1_000
+
+
+STATE_SIGNALS = ("x1", "y1", "phi", "theta", "psi", "w1", "phidot", "thetadot", "psidot", "w1dot", "dissipated")
+
+
+@pytest.mark.parametrize("changes", [{}, {"model": "rigid"}, {"model": "quasistatic"}, {"friction": {"width": 0.1}},
+                                     {"friction": {"sign": "exact"}}])
+def test_lift_off_check_reads_fz_off_the_rates(changes):
+    """The loop's Fz (events, from the state and the rates it has) is the dynamics' Fz, on a run
+    whose theta' sticks in the knee (default width) and, with the exact law, slipping and stuck."""
+    scene = make_scene(t_end=0.4, **changes)
+    p = physics.parameter_vector(scene)
+    Y = np.column_stack([simulate(scene).signals[k] for k in STATE_SIGNALS])
+    sticks = [0.0, 1.0] if scene.friction.sign == "exact" else [0.0]
+    for stick in sticks:
+        p[P.STICK1] = stick
+        for y in Y[::25]:
+            z = physics.to_integration(y, p)
+            dydt, g = np.empty(P.N_STATE), np.empty(len(physics.EVENT_NAMES))
+            physics.rhs(0.0, z, p, dydt)
+            physics.events(0.0, z, dydt, p, g)
+            assert g[1] == pytest.approx(physics.motion(y, p)[2][2], rel=1e-12)

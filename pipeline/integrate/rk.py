@@ -18,7 +18,7 @@ matched error there (11% on the nonsteady scene); the proposal itself (Hairer's 
 exponent -1/8) is unchanged, and no step is ever larger than it would propose.
 
 The loop knows nothing about disks. It is written once, as a template whose
-right-hand side ``rhs(t, y, p, dydt)`` and event function ``events(t, y, p, g)``
+right-hand side ``rhs(t, y, p, dydt)`` and event function ``events(t, y, dydt, p, g)``
 are free names; :func:`specialize` binds them and compiles the result with
 ``numba.njit(cache=True)``. (Numba cannot cache a function that receives a
 compiled function as an argument, so composition happens at bind time.)
@@ -29,8 +29,10 @@ Contract of the bound functions (both compiled with numba):
     writes dy/dt, shape (n,), into ``dydt``; ``p`` is a float64 parameter array. The
     Rosenbrock steps take the system as autonomous (df/dt = 0); a time-dependent system
     carries t as a state with t' = 1.
-``events(t, y, p, g)``
-    writes ``n_events`` event values into ``g``; a value going from >= 0 to <= 0
+``events(t, y, dydt, p, g)``
+    writes ``n_events`` event values into ``g``, given ``dydt`` = rhs(t, y) (the loop passes the
+    rates it has: f at the start and f(y_new) of every step, which both methods evaluate; while
+    it locates a crossing on the interpolant it evaluates them there); a value going from >= 0 to <= 0
     within a step is terminal and stops the integration at the located crossing (a
     negative value at the start stops it at once).
 ``difference_limit(j, y, p)`` (optional)
@@ -372,6 +374,7 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
     y_new = np.empty(n)
     y_stage = np.empty(n)
     y_event = np.empty(n)
+    f_event = np.empty(n)
     g_old = np.empty(n_events)
     g_new = np.empty(n_events)
     g_mid = np.empty(n_events)
@@ -385,7 +388,7 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
         k_out += 1
     rhs(t, y, p, K[0])
     stats[2] += 1
-    events(t, y, p, g_old)
+    events(t, y, K[0], p, g_old)
     for e in range(n_events):  # a start exactly on an event's zero is no crossing
         if not g_old[e] >= 0.0:
             return EVENT0 + e, t, h, k_out
@@ -509,7 +512,7 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
                 stats[4] += 1
 
         # The dense output is built only for a step that holds a sample or an event.
-        events(t_new, y_new, p, g_new)
+        events(t_new, y_new, K[N_STAGES], p, g_new)
         crossed = False
         for e in range(n_events):
             crossed = crossed or not g_new[e] > 0.0
@@ -536,7 +539,9 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
                 if mid <= lo or mid >= hi:
                     break
                 interpolate(F, y, mid, y_event)
-                events(t + mid * h_try, y_event, p, g_mid)
+                rhs(t + mid * h_try, y_event, p, f_event)
+                stats[2] += 1
+                events(t + mid * h_try, y_event, f_event, p, g_mid)
                 if g_mid[e] > 0.0:
                     lo = mid
                 else:

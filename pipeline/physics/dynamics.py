@@ -118,10 +118,7 @@ def dynamics_at(y, thetadot, p):
     dphi, dth, dpsi = y[PHIDOT], thetadot, y[PSIDOT]
     st, ct = math.sin(y[THETA]), math.cos(y[THETA])
     rr = r * r
-    # The mass centre seen from P in the turned frame: (0, R ct - w1 st / 2, R st + w1 ct / 2), m;
-    # its theta-derivative (0, dyg, dzg) is the partial velocity of theta' and recurs below.
-    dzg = r * ct - 0.5 * st * w1
-    dyg = -(r * st + 0.5 * ct * w1)
+    dyg, dzg = centre_arm_rate(r, st, ct, w1)
 
     # Dissipative moment (Eq. 11) on the rates omega.a1, omega.a2, omega.a3.
     om1, om2, om3 = dth, -dpsi * st, dphi + dpsi * ct
@@ -174,11 +171,44 @@ def dynamics_at(y, thetadot, p):
     v0, v1, v2 = -r * (ct * dphi + dpsi), -r * st * dth, r * ct * dth
     f0 = m * (dphi * (2.0 * r * st * dth + ct * dth * w1 + st * dw) - ddphi * dzg - r * ddpsi)
     f1 = m * (ddth * dyg - (dphi * dphi + dth * dth) * dzg - r * dphi * dpsi - ct * dth * dw - 0.5 * st * ddw)
-    f2 = m * (g + ddth * dzg + dth * dth * dyg + 0.5 * ct * ddw - st * dth * dw)
+    f2 = vertical_reaction(m, g, st, ct, dyg, dzg, dth, dw, ddth, ddw)
     sphi, cphi = math.sin(y[PHI]), math.cos(y[PHI])
     velocity = (cphi * v0 - sphi * v1, sphi * v0 + cphi * v1, v2)
     force = (cphi * f0 - sphi * f1, sphi * f0 + cphi * f1, f2)
     return (ddphi, ddth, ddpsi, ddw), velocity, force, power, hold
+
+
+@numba.njit(cache=True)
+def centre_arm_rate(r, st, ct, w1):
+    """(dyg, dzg), m: the theta-derivative of the mass centre seen from P in the frame turned
+    back by phi, where the centre sits at (0, R cos(theta) - w1 sin(theta) / 2,
+    R sin(theta) + w1 cos(theta) / 2); it is the partial velocity of theta'."""
+    return -(r * st + 0.5 * ct * w1), r * ct - 0.5 * st * w1
+
+
+@numba.njit(cache=True)
+def vertical_reaction(m, g, st, ct, dyg, dzg, dth, dw, ddth, ddw):
+    """Fz = m (a_G . e_z + g), N, from theta' (rad/s), w1' (m/s), their rates and
+    :func:`centre_arm_rate`: the vertical component of the reaction force on the disk at P."""
+    return m * (g + ddth * dzg + dth * dth * dyg + 0.5 * ct * ddw - st * dth * dw)
+
+
+@numba.njit(cache=True)
+def normal_force(y, dydt, p):
+    """The normal reaction Fz (N) at integrator state ``y`` from its rates ``dydt`` (:func:`rhs`).
+
+    theta' is dtheta/dt and theta'' is u' / (du/dtheta'), so no equation of motion is solved:
+    the same Fz as :func:`dynamics_at`'s, to rounding, at a fraction of its cost.
+    """
+    dth = dydt[THETA]
+    ddth = dydt[THETADOT] / knee_stretch(y[THETADOT], dth, p)
+    flexible = p[MODEL] == FLEXIBLE
+    w1 = y[W1] if flexible else 0.0
+    dw = y[W1DOT] if flexible else 0.0
+    ddw = dydt[W1DOT] if flexible else 0.0
+    st, ct = math.sin(y[THETA]), math.cos(y[THETA])
+    dyg, dzg = centre_arm_rate(p[RADIUS], st, ct, w1)
+    return vertical_reaction(p[MASS], p[GRAVITY], st, ct, dyg, dzg, dth, dw, ddth, ddw)
 
 
 @numba.njit(cache=True)
@@ -201,18 +231,18 @@ def rhs(t, y, p, dydt):
 
 
 @numba.njit(cache=True)
-def events(t, y, p, g):
-    """Event functions of the integrator state (see :func:`rhs`); each ends a segment when it
-    falls from > 0 to <= 0.
+def events(t, y, dydt, p, g):
+    """Event functions of the integrator state ``y`` with rates ``dydt`` (see :func:`rhs`); each
+    ends a segment when it falls from > 0 to <= 0.
 
-    ``g[0] = theta - theta_min`` (rad) and ``g[1] = Fz`` (N, lift-off) end the run. With the
-    exact friction law, ``g[2..4]`` end a segment of constant friction signs: the slipping
-    term i's rate times its sign (a zero crossing), or, while theta' sticks,
+    ``g[0] = theta - theta_min`` (rad) and ``g[1] = Fz`` (N, lift-off: :func:`normal_force`)
+    end the run. With the exact friction law, ``g[2..4]`` end a segment of constant friction
+    signs: the slipping term i's rate times its sign (a zero crossing), or, while theta' sticks,
     ``1 - |hold|`` (the d1 term can no longer hold it); with the smooth law they stay 1.
     """
-    _, _, force, _, hold = dynamics_at(y, knee_rate(y[THETADOT], p), p)
     g[0] = y[THETA] - p[THETA_MIN]
-    g[1] = force[2]
+    g[1] = normal_force(y, dydt, p)
+    hold = holding_ratio(y, p) if p[SIGN_LAW] == EXACT and p[STICK1] == 1.0 else 0.0
     for i in range(3):
         g[2 + i] = friction_switch(y, p, i, hold)
 
