@@ -296,7 +296,7 @@ def build_parser():
     ben = sub.add_parser("bench", help="work-precision benchmark against scipy's solve_ivp on the same RHS",
                          description="Tolerance sweeps of the project's integrator and of scipy's solve_ivp "
                                      "(RK45, DOP853, Radau, LSODA) on the same compiled right-hand side, against "
-                                     "a tight reference; writes OUT/work_precision.json and .png (~23 min).")
+                                     "a tight reference; writes OUT/work_precision.json and .png (~25 min).")
     _study_options(ben, "reports/bench")
     ben.add_argument("--repeats", type=int, default=5, metavar="N", help="timed runs per point (default 5)")
     ben.set_defaults(func=cmd_bench)

@@ -124,9 +124,9 @@ def absolute_tolerance(scene, y0, rtol):
     (:mod:`pipeline.physics.coordinates`). Measured on the paper's pseudosteady scene (with the
     generic Kane-form dynamics of the time), largest error of theta, phi', w1, Fz against rtol
     1e-13: 7.1e-2, 2.3e-3, 1.3e-6, 1.2e-7, 1.4e-8 at rtol 1e-4, 1e-6, 1e-7, 1e-8, 1e-10 (with the
-    closed-form dynamics: 3.9e-2, 3.9e-3, 1.3e-6, 1.2e-7, 7.0e-9); with the cap at 1e-3 (w + c)
-    instead (the knee's span in u) the integrator stepped across theta''s fast passages through
-    the knee at loose tolerances: 1.5e-1, 2.0e-2, 8.3e-3, 1.3e-5, 1.7e-7.
+    closed-form dynamics and today's step control: 7.1e-2, 7.7e-3, 7.9e-7, 1.1e-7, 5.7e-9); with
+    the cap at 1e-3 (w + c) instead (the knee's span in u) the integrator stepped across theta''s
+    fast passages through the knee at loose tolerances: 1.5e-1, 2.0e-2, 8.3e-3, 1.3e-5, 1.7e-7.
     """
     disk = scene.disk
     sag = disk.mass * scene.g / disk.stiffness  # static bending under the weight, m

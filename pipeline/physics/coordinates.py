@@ -15,8 +15,9 @@ not depend on the coordinates), but over a Rosenbrock step the d1 term is nearly
 where in theta' it bends across the knee within the step, and an error in u is an error
 c / w times smaller in theta'. The map is exact and monotone; only the state the integrator
 sees changes, not the equations. On the paper's pseudosteady scene the largest error of theta,
-phi', w1 and Fz at the default rtol 1e-10 fell from 6.9e-6 to 1.4e-8 (7.0e-9 with the closed-form
-dynamics), and 1e-6 takes rtol 1e-7 (1.7e5 RHS evaluations) instead of ~5e-12 (3.0e5).
+phi', w1 and Fz at the default rtol 1e-10 fell from 6.9e-6 to 1.4e-8 (5.7e-9 with today's dynamics
+and step control), and 1e-6 took rtol 1e-7 (1.7e5 RHS evaluations; 1.5e5 today) instead of ~5e-12
+(3.0e5).
 ``c = KNEE_SPREAD sqrt(g / R)`` (the disk's rolling rate; the parameter ``KNEE``); with the exact law,
 or d1 = 0, c = 0 and u is theta' itself.
 

@@ -34,8 +34,8 @@ there within a few 1/lambda (3.6e-2 over the whole run, at t = 0). In this study
 integrator still carried theta' itself, and below 1e-7 the Fz distance stopped falling at the
 smooth run's own Fz error at rtol 1e-10 (7e-6: Fz moves with theta' / width where theta'
 sticks). It now carries theta''s knee coordinate (:mod:`pipeline.physics.coordinates`): Fz's
-own error at rtol 1e-10 is 7.0e-9, and the change from width 1e-8 to 1e-9 fell from 1.8e-5 to
-3.2e-6 (``euler-disk stress``), at 15,737-20,515 steps for widths 1e-7 to 1e-9. The default
+own error at rtol 1e-10 is 5.7e-9, and the change from width 1e-8 to 1e-9 fell from 1.8e-5 to
+3.2e-6 (``euler-disk stress``), at 16,304-20,772 steps for widths 1e-7 to 1e-9. The default
 1e-7 rad/s puts theta, phi', psi', w1 and Fz within 3e-5 of the sgn limit at the cost of a
 width of 1e-5.
 """
