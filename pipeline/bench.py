@@ -731,9 +731,11 @@ with package_cache():
 
     @numba.njit(cache=True)
     def _theta_event_only(t, y, dydt, p, g):
-        """The stop on theta without the lift-off check (Fz from the rates, per step)."""
+        """The stop on theta alone: :func:`pipeline.physics.events` without the lift-off check
+        (no friction switch either: the profile's scene has the smooth law)."""
         g[0] = y[P.THETA] - p[P.THETA_MIN]
-        g[1] = 1.0
+        for i in range(1, g.shape[0]):
+            g[i] = 1.0
 
     _LOOP_MOTION_TWICE = rk.specialize(rk.adaptive_loop, "bench_motion_twice",
                                        **{**DISK_BINDINGS, "rhs": _rhs_motion_twice})
@@ -788,7 +790,7 @@ def kernel_profile(scene, *, rtol=None, rounds=7):
     run = best["project"]
     return {
         "scene": scene.name, "rtol": rtol, "rounds": rounds, "seconds_best": best, "seconds_all": times,
-        "compile_s": compile_s, "same_steps": stats["project"] == stats["motion_twice"],
+        "compile_s": compile_s, "same_steps": stats["project"] == stats["motion_twice"] == stats["no_liftoff_check"],
         "steps": steps, "rejected_steps": rejected, "rhs_evals": evals, "dense_output_steps": dense_steps,
         "rhs_evals_per_step": evals / max(1, steps),
         "us_per_step": 1e6 * run / max(1, steps), "ns_per_rhs_eval_total": 1e9 * run / max(1, evals),
@@ -1019,8 +1021,9 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
             "seconds": "ours: median of stats['run_s'] (kernel compiled/loaded before); scipy: median wall time "
                        "of the solve_ivp call (same compiled RHS, wrapped as f(t, y)); sampling the signals "
                        "is excluded for both",
-            "rhs_evals": "ours: stats['rhs_evaluations']; scipy: calls of f(t, y), including finite-difference "
-                         "Jacobians (events not counted for either)",
+            "rhs_evals": "ours: stats['rhs_evaluations'], including the rhs at each bisection point while an "
+                         "event is located (the events read the rates); scipy: calls of f(t, y), including "
+                         "finite-difference Jacobians, its event calls not counted",
             "speedup": "fastest scipy method's cost at the error over ours, both interpolated log-log along "
                        "their Pareto fronts; null where a method does not reach the error",
             "scipy_events": "theta_min (terminal), as the project's stop, and with the exact friction law the "

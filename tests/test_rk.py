@@ -29,8 +29,15 @@ def never(t, y, dydt, p, g):
     g[0] = 1.0
 
 
+@numba.njit(cache=True)
+def falls_faster(t, y, dydt, p, g):
+    g[0] = dydt[0] + p[1]  # y' below -p1: an event on the rates
+
+
 oscillator_loop = rk.specialize(rk.adaptive_loop, "test_oscillator", rhs=oscillator, events=below_half,
                                 n_events=1)
+rate_event_loop = rk.specialize(rk.adaptive_loop, "test_rate_event", rhs=oscillator, events=falls_faster,
+                                 n_events=1)
 blow_up_loop = rk.specialize(rk.adaptive_loop, "test_blow_up", rhs=blow_up, events=never, n_events=1)
 
 OMEGA = 2 * math.pi * 3.0
@@ -102,6 +109,17 @@ def test_event_is_located_on_the_interpolant():
     assert t == pytest.approx(math.acos(0.5) / OMEGA, abs=1e-10)
     assert y[0] == pytest.approx(0.5, abs=1e-9)
     assert k == int(t / 0.01) + 1 and np.all(np.isfinite(Y[:k])) and np.all(np.isnan(Y[k:]))
+
+
+def test_an_event_on_the_rates_is_located_on_them():
+    """events get the rates, at the step ends and at the interpolant's points while locating."""
+    y = np.array([1.0, 0.0])
+    Y = np.full((101, 2), np.nan)
+    stats = np.zeros(rk.N_STATS, np.int64)
+    status, t, _, _ = rate_event_loop(0.0, y, 0.0, 1.0, np.array([OMEGA, OMEGA / 2]), 1e-10, np.full(2, 1e-10),
+                                      0.01, 0, Y, 10**6, stats, rk.new_carry("dop853"))
+    assert status == rk.EVENT0
+    assert t == pytest.approx(math.asin(0.5) / OMEGA, abs=1e-12)  # y' = -OMEGA sin(OMEGA t) = -OMEGA / 2
 
 
 def test_singularity_ends_with_step_collapse_and_keeps_samples():

@@ -198,7 +198,8 @@ def normal_force(y, dydt, p):
     """The normal reaction Fz (N) at integrator state ``y`` from its rates ``dydt`` (:func:`rhs`).
 
     theta' is dtheta/dt and theta'' is u' / (du/dtheta'), so no equation of motion is solved:
-    the same Fz as :func:`dynamics_at`'s, to rounding, at a fraction of its cost.
+    the same Fz as :func:`dynamics_at`'s, to rounding, at a fraction of its cost. (:func:`events`
+    still solves the dynamics for the d1 holding ratio under the exact law while theta' sticks.)
     """
     dth = dydt[THETA]
     ddth = dydt[THETADOT] / knee_stretch(y[THETADOT], dth, p)
