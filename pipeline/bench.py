@@ -1021,7 +1021,7 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
             "seconds": "ours: median of stats['run_s'] (kernel compiled/loaded before); scipy: median wall time "
                        "of the solve_ivp call (same compiled RHS, wrapped as f(t, y)); sampling the signals "
                        "is excluded for both",
-            "rhs_evals": "ours: stats['rhs_evaluations'], including the rhs at each bisection point while an "
+            "rhs_evals": "ours: stats['rhs_evaluations'], including the rhs at each trial point while an "
                          "event is located (the events read the rates); scipy: calls of f(t, y), including "
                          "finite-difference Jacobians, its event calls not counted",
             "speedup": "fastest scipy method's cost at the error over ours, both interpolated log-log along "

@@ -104,11 +104,15 @@ def test_output_does_not_depend_on_chunking():
 
 
 def test_event_is_located_on_the_interpolant():
-    status, t, k, Y, _, y = run_oscillator(1e-10, threshold=0.5)
+    status, t, k, Y, stats, y = run_oscillator(1e-10, threshold=0.5)
     assert status == rk.EVENT0
     assert t == pytest.approx(math.acos(0.5) / OMEGA, abs=1e-10)
     assert y[0] == pytest.approx(0.5, abs=1e-9)
     assert k == int(t / 0.01) + 1 and np.all(np.isfinite(Y[:k])) and np.all(np.isnan(Y[k:]))
+    # the locating evaluations, beyond the start, the step selection and the steps' stages (every
+    # step, ~0.011 s, holds a sample: dense output for each): Illinois takes 10, bisection took 47
+    locating = stats[2] - (2 + 12 * (stats[0] + stats[1]) + 3 * stats[0])
+    assert 1 <= locating <= 12
 
 
 def test_an_event_on_the_rates_is_located_on_them():

@@ -89,7 +89,11 @@ SWITCH_VOTES = 3
 POWER_ITERATIONS = 6
 SQRT_EPS = 1.4901161193847656e-08
 N_INTERP = 7  # rows of the dense-output polynomial
-EVENT_BISECTIONS = 60
+#: An event's crossing is located to this fraction of the step (1e-14 h: far below any
+#: tolerance), or to an exact zero of its value...
+EVENT_RESOLUTION = 1e-14
+#: ...within at most this many evaluations (about 10 are used; see :func:`event_trial`).
+EVENT_ITERATIONS = 100
 
 
 @numba.njit(cache=True)
@@ -216,6 +220,22 @@ def interpolate(F, y_old, x, out):
             else:
                 acc *= 1.0 - x
         out[i] = acc + y_old[i]
+
+
+@numba.njit(cache=True)
+def event_trial(lo, hi, g_lo, g_hi, bisect):
+    """The next point in (lo, hi) at which to evaluate an event with g(lo) = g_lo > 0 >= g(hi) = g_hi.
+
+    The secant's zero (regula falsi; the loop halves the value kept at an end that stays twice
+    in a row, the Illinois modification, so both ends close in superlinearly), or the midpoint
+    when ``bisect`` or the secant leaves the bracket. About 10 evaluations locate a crossing to
+    :data:`EVENT_RESOLUTION`, where bisection took 47.
+    """
+    if not bisect and g_lo > g_hi:
+        x = lo + (hi - lo) * (g_lo / (g_lo - g_hi))
+        if lo < x < hi:
+            return x
+    return 0.5 * (lo + hi)
 
 
 @numba.njit(cache=True)
@@ -526,26 +546,38 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
                 stats[2] += 3
                 dense_coefficients(K, h_try, y, y_new, F)
 
-        # Terminal events: locate the earliest crossing by bisection on the interpolant.
+        # Terminal events: locate the earliest crossing on the interpolant (Illinois; a bisection
+        # wherever three trials have not halved the bracket).
         status = FINISHED
         x_stop = 1.0
         for e in range(n_events):
             if g_new[e] > 0.0:
                 continue
-            lo = 0.0
-            hi = 1.0
-            for _ in range(EVENT_BISECTIONS):
-                mid = 0.5 * (lo + hi)
-                if mid <= lo or mid >= hi:
+            lo, hi, g_lo, g_hi = 0.0, 1.0, g_old[e], g_new[e]
+            kept = 0  # +1: lo moved last, -1: hi moved last
+            width = 1.0
+            for i in range(EVENT_ITERATIONS):
+                if hi - lo <= EVENT_RESOLUTION or g_hi == 0.0:
                     break
-                interpolate(F, y, mid, y_event)
-                rhs(t + mid * h_try, y_event, p, f_event)
+                if i % 3 == 0:
+                    width = hi - lo
+                x = event_trial(lo, hi, g_lo, g_hi, i % 3 == 2 and hi - lo > 0.5 * width)
+                if not lo < x < hi:
+                    break
+                interpolate(F, y, x, y_event)
+                rhs(t + x * h_try, y_event, p, f_event)
                 stats[2] += 1
-                events(t + mid * h_try, y_event, f_event, p, g_mid)
+                events(t + x * h_try, y_event, f_event, p, g_mid)
                 if g_mid[e] > 0.0:
-                    lo = mid
+                    lo, g_lo = x, g_mid[e]
+                    if kept == 1:
+                        g_hi *= 0.5
+                    kept = 1
                 else:
-                    hi = mid
+                    hi, g_hi = x, g_mid[e]
+                    if kept == -1:
+                        g_lo *= 0.5
+                    kept = -1
             if hi < x_stop or status == FINISHED:
                 x_stop = hi
                 status = EVENT0 + e
@@ -560,6 +592,7 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
             y[:] = y_event
             return status, t_stop, h_next, k_out
         y[:] = y_new
+        g_old[:] = g_new
         K[0, :] = K[N_STAGES]
         t = t_new
         h = h_next
