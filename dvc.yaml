@@ -91,3 +91,24 @@ stages:
     outs:
       - reports/index.html
       - reports/compare
+
+# The paper's claim per shipped scene of params.yaml (analyze's tracks.csv; a stage's own plot
+# takes one column): the forced frequency of the vibration against psi' and phi' and against the
+# model's prediction, and the natural frequency against its prediction, Hz. `dvc plots show`.
+plots:
+  - forced_frequency:
+      x: t
+      y_label: Hz
+      y:
+        data/pseudosteady/tracks.csv: [f_forced, psidot_hz, phidot_hz, f_wobble_pred]
+        data/soft/tracks.csv: [f_forced, psidot_hz, phidot_hz, f_wobble_pred]
+        data/nonsteady/tracks.csv: [f_forced, psidot_hz, phidot_hz, f_wobble_pred]
+        data/conservative/tracks.csv: [f_forced, psidot_hz, phidot_hz, f_wobble_pred]
+  - natural_frequency:
+      x: t
+      y_label: Hz
+      y:
+        data/pseudosteady/tracks.csv: [f_natural, f_natural_pred]
+        data/soft/tracks.csv: [f_natural, f_natural_pred]
+        data/nonsteady/tracks.csv: [f_natural, f_natural_pred]
+        data/conservative/tracks.csv: [f_natural, f_natural_pred]

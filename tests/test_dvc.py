@@ -49,6 +49,18 @@ def repo(tmp_path_factory):
     return root
 
 
+def test_the_frequency_plots_cover_every_shipped_scene():
+    """dvc.yaml's top-level plots name each scene of params.yaml, with columns analyze writes."""
+    from pipeline.stages.analyze import PLOT_COLUMNS
+    plots = yaml.safe_load((REPO / "dvc.yaml").read_text())["plots"]
+    scenes = set(yaml.safe_load((REPO / "params.yaml").read_text())["scenes"])
+    assert [next(iter(p)) for p in plots] == ["forced_frequency", "natural_frequency"]
+    for plot in plots:
+        (props,) = plot.values()
+        assert {Path(f).parent.name for f in props["y"]} == scenes
+        assert all(Path(f).name == "tracks.csv" and set(cols) <= set(PLOT_COLUMNS) for f, cols in props["y"].items())
+
+
 def test_repro_builds_everything_then_does_nothing(repo):
     first = sh("dvc", "repro", cwd=repo)
     for stage in ("simulate@steel", "analyze@steel", "report@steel", "index"):
