@@ -100,15 +100,15 @@ plots:
       x: t
       y_label: Hz
       y:
-        data/pseudosteady/tracks.csv: [f_forced, psidot_hz, phidot_hz, f_wobble_pred]
-        data/soft/tracks.csv: [f_forced, psidot_hz, phidot_hz, f_wobble_pred]
-        data/nonsteady/tracks.csv: [f_forced, psidot_hz, phidot_hz, f_wobble_pred]
-        data/conservative/tracks.csv: [f_forced, psidot_hz, phidot_hz, f_wobble_pred]
+        data/pseudosteady/tracks.csv: &forced [f_forced, psidot_hz, phidot_hz, f_wobble_pred]
+        data/soft/tracks.csv: *forced
+        data/nonsteady/tracks.csv: *forced
+        data/conservative/tracks.csv: *forced
   - natural_frequency:
       x: t
       y_label: Hz
       y:
-        data/pseudosteady/tracks.csv: [f_natural, f_natural_pred]
-        data/soft/tracks.csv: [f_natural, f_natural_pred]
-        data/nonsteady/tracks.csv: [f_natural, f_natural_pred]
-        data/conservative/tracks.csv: [f_natural, f_natural_pred]
+        data/pseudosteady/tracks.csv: &natural [f_natural, f_natural_pred]
+        data/soft/tracks.csv: *natural
+        data/nonsteady/tracks.csv: *natural
+        data/conservative/tracks.csv: *natural

@@ -110,7 +110,8 @@ def test_event_is_located_on_the_interpolant():
     assert y[0] == pytest.approx(0.5, abs=1e-9)
     assert k == int(t / 0.01) + 1 and np.all(np.isfinite(Y[:k])) and np.all(np.isnan(Y[k:]))
     # the locating evaluations, beyond the start, the step selection and the steps' stages (every
-    # step, ~0.011 s, holds a sample: dense output for each): Illinois takes 10, bisection took 47
+    # step, ~0.011 s, holds a sample: dense output for each): Illinois takes 10, bisection to the
+    # last bit took 51
     locating = stats[2] - (2 + 12 * (stats[0] + stats[1]) + 3 * stats[0])
     assert 1 <= locating <= 12
 
