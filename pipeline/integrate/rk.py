@@ -23,6 +23,13 @@ are free names; :func:`specialize` binds them and compiles the result with
 ``numba.njit(cache=True)``. (Numba cannot cache a function that receives a
 compiled function as an argument, so composition happens at bind time.)
 
+The loop's helpers below are compiled ``inline="always"``, and DOP853's stages call an inlined
+copy of ``rhs``: a call between compiled functions passes each array with numba's reference
+counting, which cost more than the helpers' arithmetic. On the paper's pseudosteady scene at
+rtol 1e-7 (identical steps) the run took 15% less time: 0.0405 s -> 0.0362 s with the helpers and the
+disk's dynamics inlined, 0.0345 s with DOP853's stages too. Inlining ``rhs`` at every call site as
+well gains nothing more, and compiles for 59 s instead of 19 s.
+
 Contract of the bound functions (both compiled with numba):
 
 ``rhs(t, y, p, dydt)``
@@ -96,7 +103,7 @@ EVENT_RESOLUTION = 1e-14
 EVENT_ITERATIONS = 100
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def no_difference_limit(j, y, p):
     """The default ``difference_limit``: none (the usual sqrt(eps) x max(|y_j|, atol_j) holds)."""
     return np.inf
@@ -106,12 +113,15 @@ def no_difference_limit(j, y, p):
 # (int64 array) lists the state components the rhs depends on; the Rosenbrock Jacobian's other
 # columns are zero, so only those columns are differenced and only their block is factored
 # (:func:`pipeline.integrate.linalg.factor_shifted`). Empty (the default): all of them.
-rhs = events = n_events = None
+# ``rhs_inline`` is ``rhs`` compiled with ``inline="always"``, bound by :func:`specialize` from
+# ``rhs``: DOP853's stages, two thirds of the evaluations on the paper's scene, call it, so that
+# their inputs and rates stay in the loop's frame (the module's docstring).
+rhs = rhs_inline = events = n_events = None
 jacobian_columns = np.zeros(0, dtype=np.int64)
 difference_limit = no_difference_limit
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def error_norm(K, h, y, y_new, rtol, atol):
     """RMS error of the DOP853 step with the combined 5th/3rd-order estimate.
 
@@ -145,7 +155,7 @@ def error_norm(K, h, y, y_new, rtol, atol):
     return abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * n)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def stage_state(K, weights, s, h, y, out):
     """``out = y + h * sum_{j < s} weights[j] K[j]``: a stage's input or the step's result."""
     for i in range(y.shape[0]):
@@ -155,7 +165,7 @@ def stage_state(K, weights, s, h, y, out):
         out[i] = y[i] + h * acc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def rms_error(e, y, y_new, rtol, atol):
     """RMS of the error estimate ``e`` (n,) over the per-component tolerance."""
     n = y.shape[0]
@@ -166,7 +176,7 @@ def rms_error(e, y, y_new, rtol, atol):
     return np.sqrt(acc / n)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def rodas_dense_coefficients(U, y_old, y_new, F):
     """Fill ``F`` (shape (7, n)) with the 4th-order interpolant of a Rodas5P step.
 
@@ -189,7 +199,7 @@ def rodas_dense_coefficients(U, y_old, y_new, F):
             F[r, i] = 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def dense_coefficients(K, h, y_old, y_new, F):
     """Fill ``F`` (shape (7, n)) with the DOP853 interpolant of a step; needs K[0:16]."""
     n = y_old.shape[0]
@@ -207,7 +217,7 @@ def dense_coefficients(K, h, y_old, y_new, F):
             F[3 + r, i] = h * acc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def interpolate(F, y_old, x, out):
     """Evaluate the dense output at ``x`` = (t - t_old) / h in [0, 1] into ``out``."""
     n = y_old.shape[0]
@@ -222,7 +232,7 @@ def interpolate(F, y_old, x, out):
         out[i] = acc + y_old[i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def event_trial(lo, hi, g_lo, g_hi, bisect):
     """The next point in (lo, hi) at which to evaluate an event with g(lo) = g_lo > 0 >= g(hi) = g_hi.
 
@@ -238,7 +248,7 @@ def event_trial(lo, hi, g_lo, g_hi, bisect):
     return 0.5 * (lo + hi)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def rodas_stage_input(U, s, y, out):
     """``out = y + sum_{j < s} RA[s, j] U[j]``: the state at which Rodas5P stage ``s`` evaluates f."""
     for i in range(y.shape[0]):
@@ -248,7 +258,7 @@ def rodas_stage_input(U, s, y, out):
         out[i] = y[i] + acc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def rodas_stage_rhs(U, s, h, f, out):
     """``out = f + sum_{j < s} (RC[s, j] / h) U[j]``: right-hand side of stage ``s``'s linear solve."""
     for i in range(f.shape[0]):
@@ -258,7 +268,7 @@ def rodas_stage_rhs(U, s, h, f, out):
         out[i] = f[i] + acc / h
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def stiffness_ratio(f_a, f_b, y_a, y_b):
     """||f_a - f_b|| / ||y_a - y_b||: Hairer's estimate of |lambda| from two nearby states, 1/s."""
     num = 0.0
@@ -269,7 +279,7 @@ def stiffness_ratio(f_a, f_b, y_a, y_b):
     return np.sqrt(num / den) if den > 0.0 else 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def spectral_radius(J, v, w, iterations):
     """Estimate the largest |eigenvalue| of ``J`` by power iteration; ``v``, ``w`` are scratch.
 
@@ -301,7 +311,7 @@ def spectral_radius(J, v, w, iterations):
     return rho
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def all_finite(y):
     for v in y:
         if not np.isfinite(v):
@@ -309,7 +319,7 @@ def all_finite(y):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def passive_states(active, n):
     """The states of ``range(n)`` not in ``active``, ascending (int64 array)."""
     is_active = np.zeros(n, dtype=np.bool_)
@@ -488,9 +498,9 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
             else:
                 for s in range(1, N_STAGES):
                     stage_state(K, A[s], s, h_try, y, y_stage)
-                    rhs(t + C[s] * h_try, y_stage, p, K[s])
+                    rhs_inline(t + C[s] * h_try, y_stage, p, K[s])
                 stage_state(K, B, N_STAGES, h_try, y, y_new)
-                rhs(t_new, y_new, p, K[N_STAGES])
+                rhs_inline(t_new, y_new, p, K[N_STAGES])
                 stats[2] += N_STAGES
                 if not all_finite(y_new) or not all_finite(K[N_STAGES]):
                     err = np.inf
@@ -631,6 +641,8 @@ def specialize(template, name, **bindings):
     code = template.__code__.replace(co_name=name, co_qualname=name)
     scope = dict(template.__globals__)
     scope.update(bindings)
+    if "rhs" in bindings:  # the copy DOP853's stages inline (see the template's free names)
+        scope["rhs_inline"] = numba.njit(cache=True, inline="always")(getattr(bindings["rhs"], "py_func", bindings["rhs"]))
     fn = types.FunctionType(code, scope, name, template.__defaults__)
     fn.__qualname__ = name
     fn.__doc__ = template.__doc__

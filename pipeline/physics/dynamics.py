@@ -70,7 +70,7 @@ def dynamics(y, p):
     return dynamics_at(y, y[THETADOT], p)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def dynamics_at(y, thetadot, p):
     """:func:`dynamics` with theta' given apart from the state.
 
@@ -178,7 +178,7 @@ def dynamics_at(y, thetadot, p):
     return (ddphi, ddth, ddpsi, ddw), velocity, force, power, hold
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def centre_arm_rate(r, st, ct, w1):
     """(dyg, dzg), m: the theta-derivative of the mass centre seen from P in the frame turned
     back by phi, where the centre sits at (0, R cos(theta) - w1 sin(theta) / 2,
@@ -186,7 +186,7 @@ def centre_arm_rate(r, st, ct, w1):
     return -(r * st + 0.5 * ct * w1), r * ct - 0.5 * st * w1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def vertical_reaction(m, g, st, ct, dyg, dzg, dth, dw, ddth, ddw):
     """Fz = m (a_G . e_z + g), N, from theta' (rad/s), w1' (m/s), their rates and
     :func:`centre_arm_rate`: the vertical component of the reaction force on the disk at P."""
@@ -215,7 +215,11 @@ def normal_force(y, dydt, p):
 @numba.njit(cache=True)
 def rhs(t, y, p, dydt):
     """dy/dt of the integrator state, whose THETADOT slot holds theta''s knee coordinate u
-    (:mod:`.coordinates`: u' = theta'' du/dtheta'); ``t`` is unused (autonomous)."""
+    (:mod:`.coordinates`: u' = theta'' du/dtheta'); ``t`` is unused (autonomous).
+
+    The functions it calls are compiled ``inline="always"``, so that it is one function: a call
+    between compiled functions costs the reference counting of every array it passes.
+    """
     dth = knee_rate(y[THETADOT], p)
     udot, velocity, _, power, _ = dynamics_at(y, dth, p)
     dydt[X1] = velocity[0]

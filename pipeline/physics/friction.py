@@ -50,7 +50,7 @@ DEFAULT_WIDTH = 1e-7  # rad/s
 SATURATION = 20.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def smooth_sign(x, width):
     """tanh(x / width): sgn(x) regularised over ``width`` (same units as ``x``).
 
