@@ -737,10 +737,8 @@ with package_cache():
         for i in range(1, g.shape[0]):
             g[i] = 1.0
 
-    _LOOP_MOTION_TWICE = rk.specialize(rk.adaptive_loop, "bench_motion_twice",
-                                       **{**DISK_BINDINGS, "rhs": _rhs_motion_twice})
-    _LOOP_NO_LIFTOFF = rk.specialize(rk.adaptive_loop, "bench_no_liftoff",
-                                     **{**DISK_BINDINGS, "events": _theta_event_only})
+    _LOOP_MOTION_TWICE = rk.compile_loop("bench_motion_twice", **{**DISK_BINDINGS, "rhs": _rhs_motion_twice})
+    _LOOP_NO_LIFTOFF = rk.compile_loop("bench_no_liftoff", **{**DISK_BINDINGS, "events": _theta_event_only})
 
 
 def _drive(kernel, scene, rtol):

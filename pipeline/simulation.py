@@ -16,10 +16,10 @@ from .physics import parameters as P
 from .physics import switching
 from .physics.kinematics import rotation_matrix
 
-#: What the generic loop is bound to for the disk (:func:`pipeline.integrate.rk.specialize`).
+#: What the generic loop is bound to for the disk (:func:`pipeline.integrate.rk.compile_loop`).
 DISK_BINDINGS = dict(rhs=physics.rhs, events=physics.events, n_events=len(physics.EVENT_NAMES),
                      jacobian_columns=physics.JACOBIAN_COLUMNS, difference_limit=physics.difference_limit)
-integrate_disk = rk.specialize(rk.adaptive_loop, "deformable_disk", **DISK_BINDINGS)
+integrate_disk = rk.compile_loop("deformable_disk", **DISK_BINDINGS)
 
 #: Accepted steps per call of the compiled loop: progress is reported between calls.
 STEPS_PER_CHUNK = 20_000

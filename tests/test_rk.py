@@ -34,11 +34,9 @@ def falls_faster(t, y, dydt, p, g):
     g[0] = dydt[0] + p[1]  # y' below -p1: an event on the rates
 
 
-oscillator_loop = rk.specialize(rk.adaptive_loop, "test_oscillator", rhs=oscillator, events=below_half,
-                                n_events=1)
-rate_event_loop = rk.specialize(rk.adaptive_loop, "test_rate_event", rhs=oscillator, events=falls_faster,
-                                 n_events=1)
-blow_up_loop = rk.specialize(rk.adaptive_loop, "test_blow_up", rhs=blow_up, events=never, n_events=1)
+oscillator_loop = rk.compile_loop("test_oscillator", rhs=oscillator, events=below_half, n_events=1)
+rate_event_loop = rk.compile_loop("test_rate_event", rhs=oscillator, events=falls_faster, n_events=1)
+blow_up_loop = rk.compile_loop("test_blow_up", rhs=blow_up, events=never, n_events=1)
 
 OMEGA = 2 * math.pi * 3.0
 
@@ -164,9 +162,8 @@ def stiff_zone(t, y, p, dydt):
     dydt[1] = 1.0
 
 
-prothero_loop = rk.specialize(rk.adaptive_loop, "test_prothero_robinson", rhs=prothero_robinson, events=never,
-                              n_events=1)
-zone_loop = rk.specialize(rk.adaptive_loop, "test_stiff_zone", rhs=stiff_zone, events=never, n_events=1)
+prothero_loop = rk.compile_loop("test_prothero_robinson", rhs=prothero_robinson, events=never, n_events=1)
+zone_loop = rk.compile_loop("test_stiff_zone", rhs=stiff_zone, events=never, n_events=1)
 
 
 def run_sine(loop, lam, method, *, rtol=1e-8, t_end=3.0, dt=0.01, chunk=10**7):
@@ -284,8 +281,8 @@ def prothero_with_integral(t, y, p, dydt):
 def test_declared_jacobian_columns_skip_the_zero_ones():
     runs = {}
     for columns in (np.zeros(0, np.int64), np.array([0, 1], np.int64)):
-        loop = rk.specialize(rk.adaptive_loop, "test_integral", rhs=prothero_with_integral, events=never,
-                             n_events=1, jacobian_columns=columns)
+        loop = rk.compile_loop("test_integral", rhs=prothero_with_integral, events=never,
+                               n_events=1, jacobian_columns=columns)
         y = np.zeros(3)
         stats = np.zeros(rk.N_STATS, np.int64)
         loop(0.0, y, 0.0, 3.0, np.array([-1e6]), 1e-9, np.full(3, 1e-9), 1.0, 0, np.empty((4, 3)), 10**7,

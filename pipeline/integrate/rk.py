@@ -19,16 +19,18 @@ exponent -1/8) is unchanged, and no step is ever larger than it would propose.
 
 The loop knows nothing about disks. It is written once, as a template whose
 right-hand side ``rhs(t, y, p, dydt)`` and event function ``events(t, y, dydt, p, g)``
-are free names; :func:`specialize` binds them and compiles the result with
-``numba.njit(cache=True)``. (Numba cannot cache a function that receives a
+are free names; :func:`compile_loop` binds them (:func:`specialize`) and compiles the result
+with ``numba.njit(cache=True)``. (Numba cannot cache a function that receives a
 compiled function as an argument, so composition happens at bind time.)
 
-The loop's helpers below are compiled ``inline="always"``, and DOP853's stages call an inlined
-copy of ``rhs``: a call between compiled functions passes each array with numba's reference
-counting, which cost more than the helpers' arithmetic. On the paper's pseudosteady scene at
-rtol 1e-7 (identical steps) the run took 15% less time: 0.0405 s -> 0.0362 s with the helpers and the
-disk's dynamics inlined, 0.0345 s with DOP853's stages too. Inlining ``rhs`` at every call site as
-well gains nothing more, and compiles for 59 s instead of 19 s.
+No array is reference-counted inside the loop. :func:`adaptive_loop` allocates the work arrays
+and hands them to :func:`advance`, the loop proper, which allocates nothing and is compiled
+without numba's runtime (``_nrt=False``); its helpers below, and the disk's dynamics within
+``rhs``, are compiled ``inline="always"``. Otherwise every array that passes a call or an
+inlined argument is counted in and out of numba's runtime, which cost more than the arithmetic:
+on the paper's pseudosteady scene at rtol 1e-7 (the same 8,863 steps; best of 15 runs) the loop
+took 0.0405 s with plain calls, 0.0362 s with the helpers and the dynamics inlined, and
+0.0265 s without the runtime (0.0286 s without the helpers inlined, 0.0283 s without the dynamics).
 
 Contract of the bound functions (both compiled with numba):
 
@@ -113,10 +115,8 @@ def no_difference_limit(j, y, p):
 # (int64 array) lists the state components the rhs depends on; the Rosenbrock Jacobian's other
 # columns are zero, so only those columns are differenced and only their block is factored
 # (:func:`pipeline.integrate.linalg.factor_shifted`). Empty (the default): all of them.
-# ``rhs_inline`` is ``rhs`` compiled with ``inline="always"``, bound by :func:`specialize` from
-# ``rhs``: DOP853's stages, two thirds of the evaluations on the paper's scene, call it, so that
-# their inputs and rates stay in the loop's frame (the module's docstring).
-rhs = rhs_inline = events = n_events = None
+# ``advance_compiled`` is :func:`advance` compiled for the same system (:func:`compile_loop`).
+rhs = events = n_events = advance_compiled = None
 jacobian_columns = np.zeros(0, dtype=np.int64)
 difference_limit = no_difference_limit
 
@@ -320,6 +320,13 @@ def all_finite(y):
 
 
 @numba.njit(cache=True, inline="always")
+def copy_into(src, dst):
+    """``dst[:] = src`` for 1-d arrays, as a loop (a slice assignment needs numba's runtime)."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@numba.njit(cache=True, inline="always")
 def passive_states(active, n):
     """The states of ``range(n)`` not in ``active``, ascending (int64 array)."""
     is_active = np.zeros(n, dtype=np.bool_)
@@ -408,13 +415,28 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
     g_old = np.empty(n_events)
     g_new = np.empty(n_events)
     g_mid = np.empty(n_events)
+    work = (active, passive, K, U, J, J_active, W, piv, x_active, v, w, F, y_new, y_stage, y_event, f_event,
+            g_old, g_new, g_mid)
+    return advance_compiled(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, carry, work)
+
+
+def advance(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, carry, work):
+    """The loop of :func:`adaptive_loop` (same arguments and returns) on its work arrays.
+
+    ``work`` is the tuple of arrays :func:`adaptive_loop` allocates. This function allocates
+    nothing, so it compiles without numba's runtime (:func:`compile_loop`).
+    """
+    n = y.shape[0]
+    (active, passive, K, U, J, J_active, W, piv, x_active, v, w, F, y_new, y_stage, y_event, f_event,
+     g_old, g_new, g_mid) = work
+    m = active.shape[0]
     n_samples = Y.shape[0]
     implicit = carry[METHOD_IN_USE] == RODAS5P
 
     if not all_finite(y):
         return NONFINITE, t, h, k_out
     while k_out < n_samples and k_out * dt_out <= t:  # the start is a sample, whatever follows
-        Y[k_out, :] = y
+        copy_into(y, Y[k_out])
         k_out += 1
     rhs(t, y, p, K[0])
     stats[2] += 1
@@ -470,7 +492,7 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
                     for c in range(m):
                         j = active[c]
                         delta = min(SQRT_EPS * max(abs(y[j]), atol[j]), difference_limit(j, y, p))
-                        y_stage[:] = y
+                        copy_into(y, y_stage)
                         y_stage[j] += delta
                         rhs(t, y_stage, p, K[1])
                         for i in range(n):
@@ -498,9 +520,9 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
             else:
                 for s in range(1, N_STAGES):
                     stage_state(K, A[s], s, h_try, y, y_stage)
-                    rhs_inline(t + C[s] * h_try, y_stage, p, K[s])
+                    rhs(t + C[s] * h_try, y_stage, p, K[s])
                 stage_state(K, B, N_STAGES, h_try, y, y_new)
-                rhs_inline(t_new, y_new, p, K[N_STAGES])
+                rhs(t_new, y_new, p, K[N_STAGES])
                 stats[2] += N_STAGES
                 if not all_finite(y_new) or not all_finite(K[N_STAGES]):
                     err = np.inf
@@ -599,28 +621,52 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
 
         if status != FINISHED:
             interpolate(F, y, x_stop, y_event)
-            y[:] = y_event
+            copy_into(y_event, y)
             return status, t_stop, h_next, k_out
-        y[:] = y_new
-        g_old[:] = g_new
-        K[0, :] = K[N_STAGES]
+        copy_into(y_new, y)
+        copy_into(g_new, g_old)
+        copy_into(K[N_STAGES], K[0])
         t = t_new
         h = h_next
         if not all_finite(y):
             return NONFINITE, t, h, k_out
 
 
-def specialize(template, name, **bindings):
+def compile_loop(name, **bindings):
+    """:func:`adaptive_loop` for one system, compiled and cached on disk.
+
+    Parameters
+    ----------
+    name : str
+        Name of the system (it names the numba cache entries, with a digest of the bindings).
+    **bindings
+        The template's free names: ``rhs``, ``events`` and ``n_events`` (required), and
+        ``jacobian_columns`` and ``difference_limit`` (optional; see the module's docstring).
+
+    Returns
+    -------
+    numba.core.registry.CPUDispatcher
+        ``loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, carry)``, as
+        documented in :func:`adaptive_loop`. Its loop proper, :func:`advance`, is compiled
+        without numba's runtime (the module's docstring).
+    """
+    core = specialize(advance, f"{name}_advance", nrt=False, **bindings)
+    return specialize(adaptive_loop, name, advance_compiled=core, **bindings)
+
+
+def specialize(template, name, *, nrt=True, **bindings):
     """Compile ``template`` with its free names bound, cached on disk.
 
     Parameters
     ----------
     template : function
-        A pure-Python template such as :func:`adaptive_loop`.
+        A pure-Python template such as :func:`advance`.
     name : str
         Name of the specialization. The numba cache entry is named by it plus a digest of
-        the bindings (their source, or their value), because numba checks only the
+        the bindings (their names and source, or their value), because numba checks only the
         template's file for staleness: an edited right-hand side gets a new entry.
+    nrt : bool, keyword-only
+        Compile with numba's runtime (reference-counted arrays; needed to allocate one).
     **bindings
         Values for the template's free names (compiled functions, constants).
 
@@ -633,17 +679,15 @@ def specialize(template, name, **bindings):
         value = bindings[key]
         func = getattr(value, "py_func", value)
         try:
-            text = inspect.getsource(func)
-        except (OSError, TypeError):
+            text = f"{func.__name__}:{inspect.getsource(func)}"
+        except (AttributeError, OSError, TypeError):
             text = repr(value)
         digest.update(f"{key}={text}".encode())
     name = f"{name}_{digest.hexdigest()[:10]}"
     code = template.__code__.replace(co_name=name, co_qualname=name)
     scope = dict(template.__globals__)
     scope.update(bindings)
-    if "rhs" in bindings:  # the copy DOP853's stages inline (see the template's free names)
-        scope["rhs_inline"] = numba.njit(cache=True, inline="always")(getattr(bindings["rhs"], "py_func", bindings["rhs"]))
     fn = types.FunctionType(code, scope, name, template.__defaults__)
     fn.__qualname__ = name
     fn.__doc__ = template.__doc__
-    return numba.njit(cache=True)(fn)
+    return numba.njit(cache=True, _nrt=nrt)(fn)
