@@ -27,7 +27,8 @@ No array is reference-counted inside the loop. :func:`adaptive_loop` allocates t
 and hands them to :func:`advance`, the loop proper, which allocates nothing and is compiled
 without numba's runtime (``_nrt=False``); its helpers below, and the disk's dynamics within
 ``rhs``, are compiled ``inline="always"``. Otherwise every array that passes a call or an
-inlined argument is counted in and out of numba's runtime, which cost more than the arithmetic:
+inlined argument is counted in and out of numba's runtime (atomic operations that its pruning
+pass leaves in branching code, numba/numba#2350), which cost more than the arithmetic:
 on the paper's pseudosteady scene at rtol 1e-7 (the same 8,863 steps; best of 15 runs) the loop
 took 0.0405 s with plain calls, 0.0362 s with the helpers and the dynamics inlined, and
 0.0265 s without the runtime (0.0286 s without the helpers inlined, 0.0283 s without the dynamics).
