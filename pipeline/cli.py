@@ -164,18 +164,19 @@ def _print_progress(message):
 def cmd_bench(args):
     from .bench import run_bench
 
-    run_bench(out_dir=args.output, quick=args.quick, repeats=args.repeats, progress=_print_progress)
-    print(f"work-precision benchmark -> {Path(args.output) / 'work_precision.json'}")
+    out = _study_output(args)
+    run_bench(out_dir=out, quick=args.quick, repeats=args.repeats, progress=_print_progress)
+    print(f"work-precision benchmark -> {out / 'work_precision.json'}")
 
 
 def cmd_stress(args):
     from .stress import run_stress
 
-    summary = run_stress(out_dir=args.output, quick=args.quick, n_fuzz=args.fuzz, seed=args.seed,
-                         progress=_print_progress)
+    out = _study_output(args)
+    summary = run_stress(out_dir=out, quick=args.quick, n_fuzz=args.fuzz, seed=args.seed, progress=_print_progress)
     fuzz = summary["fuzz"]
     print(f"stress: {fuzz['scenes']} fuzz scenes, {fuzz['finished']} finished, stopped {fuzz['stopped']}, "
-          f"{fuzz['crashes']} crashes, {fuzz['nonfinite']} non-finite -> {Path(args.output) / 'summary.json'}")
+          f"{fuzz['crashes']} crashes, {fuzz['nonfinite']} non-finite -> {out / 'summary.json'}")
 
 
 def cmd_sweep(args):
@@ -231,9 +232,17 @@ def _run_dir_options(parser, settings, *, made_by):
 
 
 def _study_options(parser, folder):
-    """-o/--output (default ``folder``) and --quick, shared by the bench and stress studies."""
-    parser.add_argument("-o", "--output", default=folder, metavar="DIR", help=f"output folder (default: {folder})")
+    """-o/--output and --quick, shared by the bench and stress studies: the output goes to ``folder``,
+    or with --quick to ``folder``-quick, so that a smoke test never overwrites the full study."""
+    parser.add_argument("-o", "--output", metavar="DIR",
+                        help=f"output folder (default: {folder}; {folder}-quick with --quick)")
     parser.add_argument("--quick", action="store_true", help="a tiny version (seconds), for a smoke test")
+    parser.set_defaults(study_folder=folder)
+
+
+def _study_output(args):
+    """The output folder of a bench or stress run (see :func:`_study_options`)."""
+    return Path(args.output or (f"{args.study_folder}-quick" if args.quick else args.study_folder))
 
 
 def _quiet_option(parser):
@@ -304,7 +313,7 @@ def build_parser():
     stress = sub.add_parser("stress", help="stability study: friction law, tolerance, long runs, stiffness, fuzz",
                             description="Friction-law and tolerance convergence, a 100 s conservative run, the end "
                                         "of the paper's motions, stiffness across fidelity levels and a fuzz of "
-                                        "random scenes; writes OUT/summary.json, plots and OUT/index.html (~70 s).")
+                                        "random scenes; writes OUT/summary.json, plots and OUT/index.html (~55 s).")
     _study_options(stress, "reports/stress")
     stress.add_argument("--fuzz", type=int, default=200, metavar="N", help="random scenes (default 200)")
     stress.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the fuzz (default 0)")

@@ -3,6 +3,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -94,3 +95,12 @@ def test_help_names_every_command():
     assert done.returncode == 0
     for command in ("simulate", "analyze", "render", "report", "compare", "run", "bench", "stress", "sweep"):
         assert command in done.stdout
+
+
+@pytest.mark.parametrize("argv, folder", [(["bench"], "reports/bench"), (["bench", "--quick"], "reports/bench-quick"),
+                                          (["stress", "--quick"], "reports/stress-quick"),
+                                          (["stress", "--quick", "-o", "elsewhere"], "elsewhere")])
+def test_a_quick_study_never_overwrites_the_full_one(argv, folder):
+    from pipeline.cli import _study_output, build_parser
+
+    assert _study_output(build_parser().parse_args(argv)) == Path(folder)

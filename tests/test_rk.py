@@ -292,3 +292,41 @@ def test_declared_jacobian_columns_skip_the_zero_ones():
     np.testing.assert_allclose(y_two, y_all, rtol=1e-12, atol=1e-14)
     assert y_two[2] == pytest.approx(1.0 - math.cos(3.0), abs=1e-8)
     assert s_two[0] == s_all[0] and s_all[2] - s_two[2] == s_all[0]  # one column fewer per Jacobian (per step)
+
+
+def test_a_sample_buffer_of_the_wrong_width_is_refused_before_anything_is_written():
+    """The loop proper checks no bound (it runs without numba's runtime): its wrapper checks the shapes."""
+    Y = np.full((11, 1), 7.0)
+    stats = np.zeros(rk.N_STATS, np.int64)
+    with pytest.raises(ValueError, match="rows of Y"):
+        oscillator_loop(0.0, np.array([1.0, 0.0]), 0.0, 0.1, np.array([OMEGA, -2.0]), 1e-8, np.full(2, 1e-8),
+                        0.01, 0, Y, 10**6, stats, rk.new_carry("dop853"))
+    with pytest.raises(ValueError, match="carry"):
+        oscillator_loop(0.0, np.array([1.0, 0.0]), 0.0, 0.1, np.array([OMEGA, -2.0]), 1e-8, np.full(2, 1e-8),
+                        0.01, 0, np.empty((11, 2)), 10**6, stats, np.zeros(3))
+    assert np.all(Y == 7.0) and not stats.any()
+
+
+def decay_at(rate):
+    @numba.njit
+    def decay(t, y, p, dydt):
+        dydt[0] = -rate * y[0]
+    return decay
+
+
+def test_bindings_that_differ_only_in_a_closure_value_compile_to_different_loops():
+    """The cache digest reads a bound function's closure: y' = -k y for k = 1 and 2 under one name."""
+    ends = []
+    for rate in (1.0, 2.0):
+        loop = rk.compile_loop("test_closure_decay", rhs=decay_at(rate), events=never, n_events=1)
+        y = np.array([1.0])
+        status, t, _, _ = loop(0.0, y, 0.0, 1.0, np.zeros(1), 1e-10, np.full(1, 1e-12), 1.0, 0,
+                               np.empty((0, 1)), 10**6, np.zeros(rk.N_STATS, np.int64), rk.new_carry("dop853"))
+        assert status == rk.FINISHED and t == 1.0
+        ends.append(y[0])
+    assert ends == pytest.approx([math.exp(-1.0), math.exp(-2.0)], rel=1e-8)
+
+
+def test_the_loop_template_is_built_through_compile_loop():
+    with pytest.raises(TypeError, match="compile_loop"):
+        rk.specialize(rk.adaptive_loop, "test_unbound", rhs=oscillator, events=never, n_events=1)

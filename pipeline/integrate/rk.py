@@ -17,23 +17,27 @@ attempt. The minimum of the two halves those rejections and costs 14% fewer RHS 
 matched error there (11% on the nonsteady scene); the proposal itself (Hairer's I controller,
 exponent -1/8) is unchanged, and no step is ever larger than it would propose.
 
-The loop knows nothing about disks. It is written once, as a template whose
+The loop knows nothing about disks. It is written once, as two templates whose
 right-hand side ``rhs(t, y, p, dydt)`` and event function ``events(t, y, dydt, p, g)``
-are free names; :func:`compile_loop` binds them (:func:`specialize`) and compiles the result
-with ``numba.njit(cache=True)``. (Numba cannot cache a function that receives a
+are free names; :func:`compile_loop` binds them (:func:`specialize`) and compiles both with
+``numba.njit(cache=True)``. (Numba cannot cache a function that receives a
 compiled function as an argument, so composition happens at bind time.)
 
-No array is reference-counted inside the loop. :func:`adaptive_loop` allocates the work arrays
-and hands them to :func:`advance`, the loop proper, which allocates nothing and is compiled
-without numba's runtime (``_nrt=False``); its helpers below, and the disk's dynamics within
-``rhs``, are compiled ``inline="always"``. Otherwise every array that passes a call or an
-inlined argument is counted in and out of numba's runtime (atomic operations that its pruning
-pass leaves in branching code, numba/numba#2350), which cost more than the arithmetic:
-on the paper's pseudosteady scene at rtol 1e-7 (the same 8,863 steps; best of 15 runs) the loop
-took 0.0405 s with plain calls, 0.0362 s with the helpers and the dynamics inlined, and
-0.0265 s without the runtime (0.0286 s without the helpers inlined, 0.0283 s without the dynamics).
+The loop proper does no reference counting. :func:`adaptive_loop` checks the arrays' shapes,
+allocates the work arrays and hands them to :func:`advance`, the loop proper, which allocates
+nothing and is compiled without numba's runtime (``_nrt=False``); its helpers below are compiled
+``inline="always"``, and so are the disk's dynamics within ``rhs``. Otherwise every array that
+passes a call or an inlined argument is counted in and out of numba's runtime (atomic operations
+that its pruning pass leaves in branching code, numba/numba#2350), which cost more than the
+arithmetic: on the paper's pseudosteady scene at rtol 1e-7 (the same 8,863 steps; best of 15 runs)
+the loop took 0.0405 s with plain calls, 0.0362 s with the helpers and the dynamics inlined, and
+0.0265 s with the loop proper without the runtime as well (0.0286 s without the helpers inlined,
+0.0283 s without the dynamics). ``rhs`` and ``events`` keep the runtime: compiled without it
+they ran 0.0269 s against 0.0261 s.
 
-Contract of the bound functions (both compiled with numba):
+Contract of the bound functions (compiled with numba). They are called from code compiled
+without numba's runtime: one compiled ``inline="always"`` must not allocate, and none may return
+an array (its reference would never be released).
 
 ``rhs(t, y, p, dydt)``
     writes dy/dt, shape (n,), into ``dydt``; ``p`` is a float64 parameter array. The
@@ -60,6 +64,7 @@ import types
 import numba
 import numpy as np
 
+from .._numba_cache import package_cache
 from .linalg import factor_shifted, solve_shifted
 from .tableaus import (A, B, C, D, E3, E5, N_STAGES, RA, RC, RH, RODAS_ALPHA, RODAS_GAMMA, RODAS_ORDER,
                        RODAS_STAGES)
@@ -71,6 +76,7 @@ METHODS = {"dop853": DOP853, "rodas5p": RODAS5P, "auto": AUTO}
 #: use, the count of consecutive votes to switch, and the last DOP853 step's proposed size (s; 0:
 #: none).
 METHOD_ASKED, METHOD_IN_USE, SWITCH_VOTES_CAST, LAST_PROPOSAL = 0, 1, 2, 3
+N_CARRY = 4
 #: Entries of the loop's ``stats`` array.
 N_STATS = 5
 STATS = ("steps", "rejected_steps", "rhs_evaluations", "implicit_steps", "method_switches")
@@ -112,7 +118,7 @@ def no_difference_limit(j, y, p):
     return np.inf
 
 
-# Free names of the template, bound per system by :func:`specialize`. ``jacobian_columns``
+# Free names of the templates, bound per system by :func:`compile_loop`. ``jacobian_columns``
 # (int64 array) lists the state components the rhs depends on; the Rosenbrock Jacobian's other
 # columns are zero, so only those columns are differenced and only their block is factored
 # (:func:`pipeline.integrate.linalg.factor_shifted`). Empty (the default): all of them.
@@ -396,6 +402,10 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
         Index of the next sample to write.
     """
     n = y.shape[0]
+    if atol.shape[0] != n or Y.shape[1] != n:
+        raise ValueError("atol and the rows of Y must have the state's length")
+    if stats.shape[0] < N_STATS or carry.shape[0] < N_CARRY:
+        raise ValueError("stats needs N_STATS entries and carry N_CARRY (rk.new_carry)")
     K = np.empty((16, n))   # DOP853 stages; Rodas5P uses rows 0-7; row N_STAGES is f(y_new)
     U = np.empty((RODAS_STAGES, n))
     active = jacobian_columns if jacobian_columns.shape[0] > 0 else np.arange(n)
@@ -422,10 +432,11 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
 
 
 def advance(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, carry, work):
-    """The loop of :func:`adaptive_loop` (same arguments and returns) on its work arrays.
+    """The loop of :func:`adaptive_loop`: its arguments, then ``work``; its returns.
 
-    ``work`` is the tuple of arrays :func:`adaptive_loop` allocates. This function allocates
-    nothing, so it compiles without numba's runtime (:func:`compile_loop`).
+    ``work`` is the tuple of arrays :func:`adaptive_loop` allocates, which has checked the shapes
+    (nothing here checks a bound). This function allocates nothing, so it compiles without numba's
+    runtime (:func:`compile_loop`).
     """
     n = y.shape[0]
     (active, passive, K, U, J, J_active, W, piv, x_active, v, w, F, y_new, y_stage, y_event, f_event,
@@ -641,18 +652,22 @@ def compile_loop(name, **bindings):
     name : str
         Name of the system (it names the numba cache entries, with a digest of the bindings).
     **bindings
-        The template's free names: ``rhs``, ``events`` and ``n_events`` (required), and
-        ``jacobian_columns`` and ``difference_limit`` (optional; see the module's docstring).
+        The templates' free names: ``rhs``, ``events`` and ``n_events`` (required), and
+        ``jacobian_columns`` and ``difference_limit`` (optional; see the module's docstring and
+        the comment above their defaults).
 
     Returns
     -------
     numba.core.registry.CPUDispatcher
         ``loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, carry)``, as
         documented in :func:`adaptive_loop`. Its loop proper, :func:`advance`, is compiled
-        without numba's runtime (the module's docstring).
+        without numba's runtime (the module's docstring). Both are cached in the package's
+        cache folder (:func:`pipeline._numba_cache.package_cache`), so that an edit of the
+        package, helpers included, never loads a stale loop.
     """
-    core = specialize(advance, f"{name}_advance", nrt=False, **bindings)
-    return specialize(adaptive_loop, name, advance_compiled=core, **bindings)
+    with package_cache():
+        core = specialize(advance, f"{name}_advance", nrt=False, **bindings)
+        return specialize(adaptive_loop, name, advance_compiled=core, **bindings)
 
 
 def specialize(template, name, *, nrt=True, **bindings):
@@ -661,11 +676,14 @@ def specialize(template, name, *, nrt=True, **bindings):
     Parameters
     ----------
     template : function
-        A pure-Python template such as :func:`advance`.
+        A pure-Python template such as :func:`advance` (:func:`adaptive_loop` needs
+        ``advance_compiled``: :func:`compile_loop` binds both).
     name : str
-        Name of the specialization. The numba cache entry is named by it plus a digest of
-        the bindings (their names and source, or their value), because numba checks only the
-        template's file for staleness: an edited right-hand side gets a new entry.
+        Name of the specialization. The numba cache entry is named by it plus a digest of the
+        bindings and ``nrt``, because numba's own key is the template's file and bytecode: a
+        binding with an edited source, another module, qualified name or closure, or with
+        another value gets a new entry. (Functions that a bound function calls are not in the
+        digest; :func:`compile_loop` caches in a folder keyed by the package's source.)
     nrt : bool, keyword-only
         Compile with numba's runtime (reference-counted arrays; needed to allocate one).
     **bindings
@@ -675,15 +693,11 @@ def specialize(template, name, *, nrt=True, **bindings):
     -------
     numba.core.registry.CPUDispatcher
     """
-    digest = hashlib.sha1()
+    if template is adaptive_loop and "advance_compiled" not in bindings:
+        raise TypeError("adaptive_loop calls the compiled advance: build it with rk.compile_loop(name, **bindings)")
+    digest = hashlib.sha1(f"nrt={nrt}".encode())
     for key in sorted(bindings):
-        value = bindings[key]
-        func = getattr(value, "py_func", value)
-        try:
-            text = f"{func.__name__}:{inspect.getsource(func)}"
-        except (AttributeError, OSError, TypeError):
-            text = repr(value)
-        digest.update(f"{key}={text}".encode())
+        digest.update(f"{key}={binding_identity(bindings[key])}".encode())
     name = f"{name}_{digest.hexdigest()[:10]}"
     code = template.__code__.replace(co_name=name, co_qualname=name)
     scope = dict(template.__globals__)
@@ -692,3 +706,15 @@ def specialize(template, name, *, nrt=True, **bindings):
     fn.__qualname__ = name
     fn.__doc__ = template.__doc__
     return numba.njit(cache=True, _nrt=nrt)(fn)
+
+
+def binding_identity(value):
+    """What names a bound value in :func:`specialize`'s digest: a function's module, qualified
+    name, source and closure values (a compiled function's Python original), or the value's repr."""
+    func = getattr(value, "py_func", value)
+    try:
+        source = inspect.getsource(func)
+    except (OSError, TypeError):
+        return repr(value)
+    cells = tuple(cell.cell_contents for cell in func.__closure__ or ())
+    return f"{func.__module__}.{func.__qualname__}:{source}:{cells!r}"
