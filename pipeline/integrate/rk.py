@@ -676,8 +676,8 @@ def specialize(template, name, *, nrt=True, **bindings):
     Parameters
     ----------
     template : function
-        A pure-Python template such as :func:`advance` (:func:`adaptive_loop` needs
-        ``advance_compiled``: :func:`compile_loop` binds both).
+        A pure-Python template such as :func:`advance`; every free name it reads that is still
+        ``None`` here (its placeholder) must be bound (:func:`compile_loop` binds both templates).
     name : str
         Name of the specialization. The numba cache entry is named by it plus a digest of the
         bindings and ``nrt``, because numba's own key is the template's file and bytecode: a
@@ -693,8 +693,11 @@ def specialize(template, name, *, nrt=True, **bindings):
     -------
     numba.core.registry.CPUDispatcher
     """
-    if template is adaptive_loop and "advance_compiled" not in bindings:
-        raise TypeError("adaptive_loop calls the compiled advance: build it with rk.compile_loop(name, **bindings)")
+    unbound = sorted(free for free in template.__code__.co_names
+                     if free not in bindings and free in template.__globals__ and template.__globals__[free] is None)
+    if unbound:  # a free name still at its placeholder (None) would fail in numba's typing, obscurely
+        raise TypeError(f"{template.__name__} needs {', '.join(unbound)} bound: build a loop with "
+                        "rk.compile_loop(name, **bindings)")
     digest = hashlib.sha1(f"nrt={nrt}".encode())
     for key in sorted(bindings):
         digest.update(f"{key}={binding_identity(bindings[key])}".encode())
