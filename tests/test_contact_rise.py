@@ -45,3 +45,27 @@ def test_rise_fit_refuses_a_falling_track():
     t = np.linspace(0, 10, 50)
     assert fit_rise(t, 10 - 0.5 * t)["n"] is None
     assert fit_rise(t[:3], t[:3] + 1)["n"] is None
+
+
+def test_rise_fit_says_how_far_t0_lies_past_the_data_and_spans_agree_on_a_pure_law():
+    t = np.linspace(0.0, 14.0, 600)
+    f = 3.0 * (15.0 - t) ** -1.0
+    out = fit_rise(t, f, hz_err=1e-4 * f)
+    assert out["t0_beyond_data_s"] == pytest.approx(1.0, abs=1e-3)
+    spread = out["window_spread"]
+    assert spread["spans_s"] == [2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0]
+    assert np.allclose(spread["n"], 1.0, atol=1e-3) and np.allclose(spread["t0"], 15.0, atol=1e-3)
+
+
+def test_rise_fit_error_includes_the_spread_over_spans():
+    # The local exponent drifts from 0.5 to 1 along the track: no single power law fits, and the
+    # span chosen moves n far beyond the covariance's 1-sigma.
+    t = np.linspace(0.0, 14.0, 600)
+    tau = 15.0 - t
+    f = 3.0 * tau ** -(0.5 + 0.5 * t / 14.0)
+    out = fit_rise(t, f, hz_err=1e-3 * f)
+    lo, hi = out["window_spread"]["n_range"]
+    assert hi - lo > 0.1
+    assert out["n_err"] >= 0.5 * (hi - lo) > 10 * out["n_fit_err"]
+    lo, hi = out["window_spread"]["t0_range"]
+    assert out["t0_err"] >= 0.5 * (hi - lo) > 0

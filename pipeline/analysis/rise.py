@@ -1,55 +1,38 @@
 """The finite-time rise of the forced frequency: f = A (t0 - t)^(-n).
 
 As the disk settles, its rates diverge at a finite time t0 (Moffatt, Nature 404,
-833, 2000; Caps et al., PRE 69, 056610, 2004). The fit is a weighted least-squares
-fit of log f = log A - n log(t0 - t) (scipy.optimize.curve_fit), with t0 bounded
-after the last sample; uncertainties are the 1-sigma of the parameter covariance.
+833, 2000; Caps et al., PRE 69, 056610, 2004). With the paper's constant friction
+moments the reference exponent is n = 1: the dissipated power is d |omega| ~ theta^(1/2)
+(the rates grow like theta^(-1/2)), the energy above rest is ~ theta, so
+theta' ~ -theta^(1/2), theta ~ (t0 - t)^2 and f ~ theta^(-1/2) ~ (t0 - t)^(-1)
+(``docs/analysis.md`` writes it out).
+
+The fit is a weighted least-squares fit of log f = log A - n log(t0 - t)
+(scipy.optimize.curve_fit), with t0 bounded after the last sample. The covariance gives
+only the statistical part of the uncertainty; the choice of the fitted span moves n and t0
+by far more (on the paper's scene n spans 0.97-1.06 over spans of 2-10 s). The fit is
+therefore repeated over the last ``RISE_WINDOWS_S`` seconds of the track, and the
+reported ``n_err``, ``t0_err`` are the covariance's 1-sigma and half the range over
+those spans, in quadrature.
 """
 import numpy as np
 from scipy.optimize import curve_fit
+
+#: Spans of the track's end refitted to measure the window dependence, s.
+RISE_WINDOWS_S = (2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+
+#: Fewest frames a fit takes.
+MIN_FRAMES = 5
 
 
 def _log_power_law(t, log_a, n, t0):
     return log_a - n * np.log(np.maximum(t0 - t, 1e-12))
 
 
-def fit_rise(t, hz, *, hz_err=None, window_s=None):
-    """Fit f = A (t0 - t)^(-n) to the end of a rising frequency track.
-
-    Parameters
-    ----------
-    t : ndarray, shape (n,)
-        Times, s.
-    hz : ndarray, shape (n,)
-        Frequency track, Hz (NaN where undefined; such frames are skipped).
-    hz_err : ndarray, shape (n,), optional
-        1-sigma uncertainty of ``hz``, Hz; weights the fit.
-    window_s : float, optional
-        Fit the last ``window_s`` seconds of the finite track (default: its last half).
-
-    Returns
-    -------
-    dict
-        ``n``, ``n_err``, ``t0``, ``t0_err`` (s), ``A`` (Hz s^n), ``window_s`` (the fitted
-        span as [start, end], s); all None when the track is too short or does not rise.
-    """
-    t, hz = np.asarray(t, dtype=float), np.asarray(hz, dtype=float)
-    good = np.isfinite(hz) & (hz > 0)
-    if hz_err is not None:
-        hz_err = np.asarray(hz_err, dtype=float)
-        good &= np.isfinite(hz_err) & (hz_err > 0)
-    empty = {"n": None, "n_err": None, "t0": None, "t0_err": None, "A": None, "window_s": None}
-    if np.count_nonzero(good) < 5:
-        return empty
-    t_end = t[good][-1]
-    span = window_s if window_s is not None else 0.5 * (t_end - t[good][0])
-    use = good & (t >= t_end - span)
-    if np.count_nonzero(use) < 5:
-        return empty
-    tu, fu = t[use], hz[use]
-    sigma = hz_err[use] / fu if hz_err is not None else None
-    if not fu[-1] > fu[0]:
-        return empty
+def _fit(tu, fu, sigma):
+    """``(popt, 1-sigma)`` of the power law on one span, or None when it does not fit."""
+    if tu.size < MIN_FRAMES or not fu[-1] > fu[0]:
+        return None
     duration = tu[-1] - tu[0]
     # Start: n = 1/2 through the first and last points gives t0 in closed form.
     ratio = (fu[0] / fu[-1]) ** 2
@@ -63,7 +46,72 @@ def fit_rise(t, hz, *, hz_err=None, window_s=None):
         popt, pcov = curve_fit(_log_power_law, tu, np.log(fu), p0=(a_start, n_start, min(t0_start, upper[2] * 0.999)),
                                sigma=sigma, absolute_sigma=sigma is not None, bounds=(lower, upper), maxfev=20000)
     except (RuntimeError, ValueError):
+        return None
+    return popt, np.sqrt(np.clip(np.diag(pcov), 0.0, np.inf))
+
+
+def fit_rise(t, hz, *, hz_err=None, window_s=None, spans_s=RISE_WINDOWS_S):
+    """Fit f = A (t0 - t)^(-n) to the end of a rising frequency track.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Times, s.
+    hz : ndarray, shape (n,)
+        Frequency track, Hz (NaN where undefined; such frames are skipped).
+    hz_err : ndarray, shape (n,), optional
+        1-sigma uncertainty of ``hz``, Hz; weights the fit.
+    window_s : float, optional
+        Fit the last ``window_s`` seconds of the finite track (default: its last half).
+    spans_s : sequence of float, keyword-only
+        The spans of the track's end refitted for ``window_spread``, s; those longer than
+        the track are left out.
+
+    Returns
+    -------
+    dict
+        ``n``, ``t0`` (s), ``A`` (Hz s^n) of the fit over ``window_s``; ``n_err``,
+        ``t0_err`` (s): its covariance's 1-sigma and half the range of ``window_spread``
+        in quadrature; ``n_fit_err``, ``t0_fit_err``: the covariance's part alone;
+        ``window_s`` (the fitted span as [start, end], s); ``t0_beyond_data_s``: how far
+        t0 lies past the last fitted frame, s; ``window_spread``: ``spans_s``, ``n``,
+        ``t0`` (one fit per span, None where it failed) and their ranges ``n_range``,
+        ``t0_range``. Every value is None when the track is too short or does not rise.
+    """
+    t, hz = np.asarray(t, dtype=float), np.asarray(hz, dtype=float)
+    good = np.isfinite(hz) & (hz > 0)
+    if hz_err is not None:
+        hz_err = np.asarray(hz_err, dtype=float)
+        good &= np.isfinite(hz_err) & (hz_err > 0)
+    empty = {key: None for key in ("n", "n_err", "n_fit_err", "t0", "t0_err", "t0_fit_err", "A", "window_s",
+                                   "t0_beyond_data_s", "window_spread")}
+    if np.count_nonzero(good) < MIN_FRAMES:
         return empty
-    err = np.sqrt(np.clip(np.diag(pcov), 0.0, np.inf))
-    return {"n": float(popt[1]), "n_err": float(err[1]), "t0": float(popt[2]), "t0_err": float(err[2]),
-            "A": float(np.exp(popt[0])), "window_s": [float(tu[0]), float(tu[-1])]}
+    t_first, t_end = t[good][0], t[good][-1]
+
+    def fit_last(span):
+        use = good & (t >= t_end - span)
+        sigma = hz_err[use] / hz[use] if hz_err is not None else None
+        return _fit(t[use], hz[use], sigma), t[use]
+
+    main, tu = fit_last(window_s if window_s is not None else 0.5 * (t_end - t_first))
+    if main is None:
+        return empty
+    (log_a, n, t0), (_, n_fit_err, t0_fit_err) = main
+    spans = [float(s) for s in spans_s if s <= t_end - t_first]
+    fits = [fit_last(span)[0] for span in spans]
+    n_values = [float(f[0][1]) if f else None for f in fits]
+    t0_values = [float(f[0][2]) if f else None for f in fits]
+
+    def half_range(values, centre):
+        values = [v for v in values if v is not None] + [centre]
+        return [min(values), max(values)], 0.5 * (max(values) - min(values))
+
+    n_range, n_spread = half_range(n_values, float(n))
+    t0_range, t0_spread = half_range(t0_values, float(t0))
+    return {"n": float(n), "n_err": float(np.hypot(n_fit_err, n_spread)), "n_fit_err": float(n_fit_err),
+            "t0": float(t0), "t0_err": float(np.hypot(t0_fit_err, t0_spread)), "t0_fit_err": float(t0_fit_err),
+            "A": float(np.exp(log_a)), "window_s": [float(tu[0]), float(tu[-1])],
+            "t0_beyond_data_s": float(t0 - tu[-1]),
+            "window_spread": {"spans_s": spans, "n": n_values, "t0": t0_values, "n_range": n_range,
+                              "t0_range": t0_range}}
