@@ -12,6 +12,19 @@ reduced state
 is therefore closed, and a steady motion is a fixed point of f. Linearizing f there
 gives the small oscillations about the steady motion.
 
+Reference frequencies of the bending mode (:func:`reference_frequencies`)
+    Eq. (5) holds ``m/6 |(n w1)'|^2 + m/2 r1'.(n w1)'`` and V_e = K_w w1^2 / 2, so the
+    w1 mode's frequency is sqrt(K_w / m_eff) / 2 pi with an effective mass that depends
+    on what else moves with it (``docs/model.md`` derives them):
+
+    * :func:`rim_held_hz`, attitude and contact held: m_eff = m/3, f = sqrt(3 K_w/m) / 2 pi;
+    * :func:`free_hz`, the disk floating free: the centre of mass stays put, the reference
+      centre moves by -w1 n / 2, m_eff = m/3 - m/4 = m/12, f = sqrt(12 K_w/m) / 2 pi;
+    * :func:`rolling_hz`, rolling with theta free, the stiff limit of
+      ``small_oscillations(...).bending_hz``: the bending's reaction tilts the disk about
+      the contact point, m_eff = m/3 - (m R/2)^2 / (5 m R^2/4) = 2m/15,
+      f = sqrt(15 K_w/(2 m)) / 2 pi.
+
 Steady motion (:func:`steady_state`)
     Parametrized by (theta, b), as the pseudosteady start of Sec. III A: psi' is tied
     to phi' by the rolling kinematics of a contact point that runs on a circle whose
@@ -27,8 +40,8 @@ Steady motion (:func:`steady_state`)
 Linearization (:func:`small_oscillations`)
     The 6x6 Jacobian of f at the steady point, by central differences of ``motion``
     with one Richardson step (error O(h^4)), steps scaled to each variable
-    (theta: theta itself; w1: the sag; rates: the steady spin; w1': sag x bending
-    frequency). f is exactly quadratic in the rates (the mass matrix depends on the
+    (theta: theta itself; w1: the sag; rates: the steady spin; w1': sag x the rolling
+    bending frequency). f is exactly quadratic in the rates (the mass matrix depends on the
     configuration only), so there the differences are exact up to round-off. The
     dissipation is switched off, so the eigenvalues are the undamped ones: two zeros
     (the steady motions form a two-parameter family, (theta, b)) and two pairs
@@ -37,6 +50,21 @@ Linearization (:func:`small_oscillations`)
     matrix of u = (phi', theta', psi', w1') (from
     :func:`pipeline.physics.dynamics.mechanical_energy`), is the bending mode; the
     other is the wobble of theta.
+
+Theta held (``hold_theta=True``)
+    With the paper's friction the d1 sgn(theta') moment holds theta' at zero part of the
+    time (stick, :mod:`pipeline.physics.friction`). The motion with theta pinned is that of
+    the compiled dynamics under the exact law while stuck (``p[SIGN_LAW] = EXACT``,
+    ``p[STICK1] = 1``: theta'' = 0, the holding moment an unknown), whose state at fixed
+    theta is x = (w1, phi', psi', w1'), x' = (w1', phi'', psi'', w1''). The steady motion at
+    (theta, b) is a fixed point of it too (its holding moment is zero), and so is any
+    (phi', psi') with its own sag: the 4x4 Jacobian has two zeros and one pair +-i omega,
+    the bending mode (no wobble). Its stiff limit is :func:`rim_held_hz` (the mass matrix
+    does not couple (phi', psi') with (theta', w1')), and the spin hardly moves it: linearized,
+    the stuck equations give ``omega^2 = 3 K_w/m - 6 w1 s (R omega_n - s w1) / (3 R^2 + 2 w1^2)``
+    with s = phi' sin(theta) and omega_n = phi' cos(theta) + psi' (the spin about the normal),
+    the centrifugal softening -s^2 cancelled by the gyroscopic coupling of w1' with psi'. At
+    b = 0 (omega_n = 0) that is the rim-held value to 1e-10 on the paper's disk.
 
 Frequencies are ``|Im lambda| / 2 pi``, in Hz. A steady motion that is unstable (e.g.
 slow rolling nearly upright in a wide circle) has a pair with a real part: its frequency
@@ -48,19 +76,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dynamics import mechanical_energy, motion
+from .friction import EXACT
 from .initial import pseudosteady_rates
 from .parameters import (
-    D1, D2, D3, DAMPING, GRAVITY, MASS, N_STATE, PHIDOT, PSIDOT, RADIUS, STIFFNESS, THETA, THETADOT, W1,
-    W1DOT,
+    D1, D2, D3, DAMPING, GRAVITY, MASS, N_STATE, PHIDOT, PSIDOT, RADIUS, SIGN_LAW, STICK1, STIFFNESS, THETA,
+    THETADOT, W1, W1DOT,
 )
 
 __all__ = [
-    "REDUCED", "Modes", "conservative", "reduced_jacobian", "small_oscillations", "steady_b", "steady_state",
-    "unconstrained_bending_hz", "wobble_frequency_track",
+    "REDUCED", "THETA_HELD", "Modes", "conservative", "free_hz", "reduced_jacobian", "reference_frequencies",
+    "rim_held_hz", "rolling_hz", "small_oscillations", "steady_b", "steady_state", "theta_held_parameters",
+    "wobble_frequency_track",
 ]
 
 #: Entries of the integrator state that make up the reduced state x, in order.
 REDUCED = (THETA, W1, PHIDOT, THETADOT, PSIDOT, W1DOT)
+#: Entries of the integrator state that make up the reduced state with theta held.
+THETA_HELD = (W1, PHIDOT, PSIDOT, W1DOT)
+_HELD_IN_REDUCED = [REDUCED.index(i) for i in THETA_HELD]
 
 _NEWTON_TOL = 1e-14      # on the scaled Newton step
 _NEWTON_MAX = 40
@@ -76,33 +109,38 @@ class Modes:
     Attributes
     ----------
     wobble_hz : float
-        Frequency of the low-frequency oscillation of theta about the steady motion, Hz.
+        Frequency of the low-frequency oscillation of theta about the steady motion, Hz;
+        NaN with theta held.
     bending_hz : float
-        Frequency of the w1 mode with the rolling constraint and the steady spin, Hz.
-    eigenvalues : ndarray of complex, shape (6,)
+        Frequency of the w1 mode with the rolling constraint and the steady spin, Hz
+        (with theta free it tends to :func:`rolling_hz` in the stiff limit, with theta
+        held to :func:`rim_held_hz`).
+    eigenvalues : ndarray of complex, shape (6,), or (4,) with theta held
         Eigenvalues of the reduced Jacobian, 1/s, ordered by magnitude (the two
         zeros first, then the wobble pair, then the bending pair as classified).
-    unconstrained_bending_hz : float
-        sqrt(K_w / (m/6)) / 2 pi, the free w1 oscillator, Hz.
     stable : bool
-        Both nonzero pairs are purely imaginary (|Re| <= 1e-6 |lambda|). When a pair
+        Every nonzero pair is purely imaginary (|Re| <= 1e-6 |lambda|). When a pair
         is not, its frequency is NaN and ``eigenvalues`` show the growth rate.
     w1_participation : tuple of 2 floats
-        Share of kinetic energy in the w1 coordinate of the (wobble, bending) eigenvectors.
+        Share of kinetic energy in the w1 coordinate of the (wobble, bending) eigenvectors
+        (the wobble's is NaN with theta held).
     state : ndarray, shape (11,)
         The steady state linearized about (see :func:`steady_state`).
-    jacobian : ndarray, shape (6, 6)
-        d x'/d x at the steady state, x = (theta, w1, phi', theta', psi', w1').
+    jacobian : ndarray, shape (6, 6), or (4, 4) with theta held
+        d x'/d x at the steady state, x = (theta, w1, phi', theta', psi', w1'), or with
+        theta held x = (w1, phi', psi', w1').
+    theta_held : bool
+        Whether theta was held by the friction moment (``hold_theta``).
     """
 
     wobble_hz: float
     bending_hz: float
     eigenvalues: np.ndarray
-    unconstrained_bending_hz: float
     stable: bool = True
     w1_participation: tuple = (math.nan, math.nan)
     state: np.ndarray = None
     jacobian: np.ndarray = None
+    theta_held: bool = False
 
 
 def conservative(params):
@@ -112,14 +150,103 @@ def conservative(params):
     return p
 
 
-def unconstrained_bending_hz(params):
-    """sqrt(K_w / (m/6)) / 2 pi, Hz."""
-    return math.sqrt(params[STIFFNESS] / (params[MASS] / 6.0)) / (2.0 * math.pi)
+def theta_held_parameters(params):
+    """Copy of the parameter vector for the conservative motion with theta' held at 0.
+
+    The exact friction law while theta' sticks (``SIGN_LAW = EXACT``, ``STICK1 = 1``), no
+    other dissipation, and d1 = 1 N m: the moment that holds theta'' = 0 enters nothing but
+    :func:`pipeline.physics.dynamics.holding_ratio`, which then reads it in N m.
+    """
+    p = conservative(params)
+    p[SIGN_LAW], p[STICK1], p[D1] = EXACT, 1.0, 1.0
+    return p
+
+
+def rim_held_hz(params):
+    """Bending frequency with the disk's attitude and contact held, sqrt(3 K_w / m) / 2 pi, Hz.
+
+    Only w1 moves: its kinetic energy is m/6 |n w1'|^2 = (1/2)(m/3) w1'^2, modal mass m/3.
+
+    Parameters
+    ----------
+    params : ndarray
+        Parameter vector (:mod:`.parameters`; reads MASS, kg, and STIFFNESS, N/m).
+
+    Returns
+    -------
+    float
+        Hz.
+    """
+    return math.sqrt(3.0 * params[STIFFNESS] / params[MASS]) / (2.0 * math.pi)
+
+
+def free_hz(params):
+    """Bending frequency of the disk floating free, sqrt(12 K_w / m) / 2 pi, Hz.
+
+    No contact, no gravity: the reference centre moves with the bending through the cross
+    term m/2 r1'.(n w1)' (r1' = -n w1'/2 keeps the mass centre at rest), so the effective
+    mass is m/3 - m/4 = m/12.
+
+    Parameters
+    ----------
+    params : ndarray
+        Parameter vector (reads MASS, kg, and STIFFNESS, N/m).
+
+    Returns
+    -------
+    float
+        Hz.
+    """
+    return math.sqrt(12.0 * params[STIFFNESS] / params[MASS]) / (2.0 * math.pi)
+
+
+def rolling_hz(params):
+    """Bending frequency of the rolling disk with theta free, stiff limit: sqrt(15 K_w / (2 m)) / 2 pi, Hz.
+
+    The limit E -> infinity (bending frequency >> spin) of ``small_oscillations(...).bending_hz``.
+    The mass matrix of the independent speeds couples w1' only with theta', per unit mass
+    [[5 R^2/4, R/2], [R/2, 1/3]] at w1 = 0; with theta free the bending's reaction tilts
+    the disk, and the effective mass is the Schur complement 1/3 - (R/2)^2 / (5 R^2/4) = 2/15,
+    times m: sqrt(5/2) times :func:`rim_held_hz`.
+
+    Parameters
+    ----------
+    params : ndarray
+        Parameter vector (reads MASS, kg, and STIFFNESS, N/m).
+
+    Returns
+    -------
+    float
+        Hz.
+    """
+    return math.sqrt(7.5 * params[STIFFNESS] / params[MASS]) / (2.0 * math.pi)
+
+
+def reference_frequencies(params):
+    """The three reference frequencies of the bending mode, Hz.
+
+    Parameters
+    ----------
+    params : ndarray
+        Parameter vector (reads MASS, kg, and STIFFNESS, N/m).
+
+    Returns
+    -------
+    dict
+        ``rim_held_hz`` (:func:`rim_held_hz`), ``free_hz`` (:func:`free_hz`) and
+        ``rolling_hz`` (:func:`rolling_hz`), floats, Hz.
+    """
+    return {"rim_held_hz": rim_held_hz(params), "free_hz": free_hz(params), "rolling_hz": rolling_hz(params)}
 
 
 def _sag_scale(p):
     """Static sag under the weight, m g / K_w (m): the length scale of w1."""
     return p[MASS] * p[GRAVITY] / p[STIFFNESS]
+
+
+def _rolling_rate(p):
+    """Stiff-limit bending rate of the rolling disk, 2 pi rolling_hz, rad/s: the time scale of w1."""
+    return 2.0 * math.pi * rolling_hz(p)
 
 
 def _reduced_rhs(x, p):
@@ -130,13 +257,22 @@ def _reduced_rhs(x, p):
     return np.array([x[3], x[5], udot[0], udot[1], udot[2], udot[3]])
 
 
+def _held_rhs(x, theta, p):
+    """f(x) of the state x = (w1, phi', psi', w1') at fixed ``theta`` (rad), theta' = 0 held;
+    ``p`` from :func:`theta_held_parameters`."""
+    y = np.zeros(N_STATE)
+    y[THETA] = theta
+    y[list(THETA_HELD)] = x
+    udot = motion(y, p)[0]
+    return np.array([x[3], udot[0], udot[2], udot[3]])
+
+
 def _scales(x, p):
     """Natural size of each reduced variable, for the difference steps and the balancing."""
     theta, w1 = x[0], x[1]
     sag = max(abs(w1), _sag_scale(p))
     spin = max(abs(x[2]), abs(x[4]), math.sqrt(p[GRAVITY] / p[RADIUS]))
-    omega_b = math.sqrt(p[STIFFNESS] / (p[MASS] / 6.0))
-    return np.array([min(theta, 1.0), sag, spin, spin, spin, omega_b * sag])
+    return np.array([min(theta, 1.0), sag, spin, spin, spin, _rolling_rate(p) * sag])
 
 
 def steady_state(theta, b, params):
@@ -172,7 +308,7 @@ def steady_state(theta, b, params):
     phidot, _, _ = pseudosteady_rates(theta, b, radius, p[GRAVITY])
     ratio = -(b / radius + math.cos(theta))          # psi' = ratio * phi'
     w1 = -p[MASS] * p[GRAVITY] * math.cos(theta) / (2.0 * p[STIFFNESS])
-    omega_b2 = p[STIFFNESS] / (p[MASS] / 6.0)
+    omega_b2 = _rolling_rate(p) ** 2
     s_rate, s_w = phidot, _sag_scale(p)
 
     def residual(z):
@@ -204,20 +340,45 @@ def steady_state(theta, b, params):
     return y
 
 
-def reduced_jacobian(y, params):
-    """d f / d x of the reduced system at state ``y``, dissipation off (6x6, SI units)."""
-    p = conservative(params)
-    x0 = np.asarray(y, dtype=float)[list(REDUCED)]
-    steps = _FD_STEP * _scales(x0, p)
-    jac = np.empty((6, 6))
-    for j in range(6):
+def _difference_jacobian(rhs, x0, steps):
+    """d rhs / d x at ``x0``: central differences with ``steps`` and their halves, one Richardson step."""
+    jac = np.empty((x0.size, x0.size))
+    for j in range(x0.size):
         def central(h):
-            dx = np.zeros(6)
+            dx = np.zeros(x0.size)
             dx[j] = h
-            return (_reduced_rhs(x0 + dx, p) - _reduced_rhs(x0 - dx, p)) / (2.0 * h)
+            return (rhs(x0 + dx) - rhs(x0 - dx)) / (2.0 * h)
         coarse, fine = central(steps[j]), central(0.5 * steps[j])
         jac[:, j] = fine + (fine - coarse) / 3.0
     return jac
+
+
+def reduced_jacobian(y, params, *, hold_theta=False):
+    """d f / d x of the reduced system at state ``y``, dissipation off (SI units).
+
+    Parameters
+    ----------
+    y : ndarray, shape (11,)
+        State to linearize about (its x1, y1, phi, psi and dissipated work are not read).
+    params : ndarray
+        Parameter vector; the dissipation entries are ignored.
+    hold_theta : bool, optional
+        Hold theta' at 0 by the friction moment (:func:`theta_held_parameters`): x = (w1, phi', psi', w1')
+        at the state's theta instead of x = (theta, w1, phi', theta', psi', w1').
+
+    Returns
+    -------
+    ndarray, shape (6, 6), or (4, 4) with theta held
+    """
+    y = np.asarray(y, dtype=float)
+    x0 = y[list(REDUCED)]
+    steps = _FD_STEP * _scales(x0, conservative(params))
+    if hold_theta:
+        p = theta_held_parameters(params)
+        theta = y[THETA]
+        return _difference_jacobian(lambda x: _held_rhs(x, theta, p), y[list(THETA_HELD)], steps[_HELD_IN_REDUCED])
+    p = conservative(params)
+    return _difference_jacobian(lambda x: _reduced_rhs(x, p), x0, steps)
 
 
 def _mass_diagonal(y, p):
@@ -233,7 +394,14 @@ def _mass_diagonal(y, p):
     return diag
 
 
-def small_oscillations(theta, b, params):
+def _pair_hz(values):
+    """|Im lambda| / 2 pi of a conjugate pair, Hz; NaN when it has a real part (unstable)."""
+    if np.max(np.abs(values.real)) > _CENTRE_TOL * np.max(np.abs(values)):
+        return math.nan
+    return float(np.max(np.abs(values.imag)) / (2.0 * math.pi))
+
+
+def small_oscillations(theta, b, params, *, hold_theta=False):
     """Undamped small oscillations about the steady motion at (theta, b).
 
     Parameters
@@ -244,6 +412,11 @@ def small_oscillations(theta, b, params):
         Radius parameter of the steady motion, m (see :func:`steady_state`).
     params : ndarray
         Parameter vector; the dissipation entries are ignored (set to zero).
+    hold_theta : bool, optional
+        Linearize the motion with theta' held at 0 by the friction moment (stick): the
+        4x4 system of x = (w1, phi', psi', w1') at fixed theta, whose bending frequency
+        tends to :func:`rim_held_hz` in the stiff limit; ``wobble_hz`` is then NaN.
+        Default False: theta free, the 6x6 system.
 
     Returns
     -------
@@ -251,14 +424,24 @@ def small_oscillations(theta, b, params):
     """
     p = conservative(params)
     y = steady_state(theta, b, p)
-    jac = reduced_jacobian(y, p)
+    jac = reduced_jacobian(y, p, hold_theta=hold_theta)
     scale = _scales(y[list(REDUCED)], p)
+    if hold_theta:
+        scale = scale[_HELD_IN_REDUCED]
     # Eigen-decomposition of the balanced matrix S^-1 J S (same eigenvalues).
     values, vectors = np.linalg.eig(jac * scale[None, :] / scale[:, None])
     vectors = vectors * scale[:, None]
     order = np.argsort(np.abs(values))
     values, vectors = values[order], vectors[:, order]
     mass = _mass_diagonal(y, p)
+
+    if hold_theta:  # rates (phi', psi', w1') are x[1:4]; one pair, the bending
+        held_mass = mass[[0, 2, 3]]
+        energy = held_mass * np.abs(vectors[1:4, 2]) ** 2
+        bending_hz = _pair_hz(values[2:4])
+        return Modes(wobble_hz=math.nan, bending_hz=bending_hz, eigenvalues=values,
+                     stable=not math.isnan(bending_hz), w1_participation=(math.nan, float(energy[2] / np.sum(energy))),
+                     state=y, jacobian=jac, theta_held=True)
 
     def participation(v):
         energy = mass * np.abs(v[2:6]) ** 2
@@ -271,16 +454,9 @@ def small_oscillations(theta, b, params):
         share.reverse()
     wobble, bending = pairs
 
-    def frequency(pair):
-        lam = values[list(pair)]
-        if np.max(np.abs(lam.real)) > _CENTRE_TOL * np.max(np.abs(lam)):
-            return math.nan          # not an oscillation: the steady motion is unstable
-        return float(np.max(np.abs(lam.imag)) / (2.0 * math.pi))
-
-    hz = [frequency(pair) for pair in (wobble, bending)]
+    hz = [_pair_hz(values[list(pair)]) for pair in (wobble, bending)]
     ordered = values[[0, 1, *wobble, *bending]]
-    return Modes(wobble_hz=hz[0], bending_hz=hz[1], eigenvalues=ordered,
-                 unconstrained_bending_hz=unconstrained_bending_hz(p), stable=not math.isnan(sum(hz)),
+    return Modes(wobble_hz=hz[0], bending_hz=hz[1], eigenvalues=ordered, stable=not math.isnan(sum(hz)),
                  w1_participation=tuple(share), state=y, jacobian=jac)
 
 
@@ -291,7 +467,7 @@ def steady_b(theta, phidot, radius, g):
         return (2.0 / 3.0) * (g / np.tan(theta) / phidot ** 2 - 0.25 * radius * np.cos(theta))
 
 
-def wobble_frequency_track(theta, phidot, params, *, b=None):
+def wobble_frequency_track(theta, phidot, params, *, b=None, hold_theta=False):
     """Wobble and bending frequencies along a trajectory (theta(t), phi'(t)).
 
     Parameters
@@ -303,6 +479,9 @@ def wobble_frequency_track(theta, phidot, params, *, b=None):
     b : float or array_like, optional
         Radius parameter of the steady motion at each sample, m. Default: the rigid
         steady relation with the sample's phi', :func:`steady_b`.
+    hold_theta : bool, optional
+        Linearize with theta' held at 0 by the friction moment (see
+        :func:`small_oscillations`); the wobble is then NaN throughout.
 
     Returns
     -------
@@ -321,7 +500,7 @@ def wobble_frequency_track(theta, phidot, params, *, b=None):
         if not (np.isfinite(theta[i]) and np.isfinite(b[i])):
             continue
         try:
-            modes = small_oscillations(theta[i], b[i], p)
+            modes = small_oscillations(theta[i], b[i], p, hold_theta=hold_theta)
         except (ValueError, np.linalg.LinAlgError):
             continue
         wobble[i], bending[i] = modes.wobble_hz, modes.bending_hz
