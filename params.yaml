@@ -1,5 +1,5 @@
 # The project's scenes (DVC params). SI units; angles in degrees where the key says _deg.
-# The paper's disks: Villanueva & Epstein (2005), Sec. III; see ../shared/PHYSICS.md.
+# The paper's disks: Villanueva & Epstein (2005), Sec. III; docs/model.md lists its typos and the checks.
 # Every key is spelled out (null = the default) so that dvc.yaml can depend on exactly
 # the keys each stage reads (pipeline/stages/common.py: STAGE_KEYS).
 scenes:

@@ -87,7 +87,7 @@ def _analyze_one(run_dir, *, scene=None, force=True):
         parts.append(f"forced/psi' = {forced['ratio_psidot_median']:.4f} "
                      f"(5-95 %: {forced['ratio_psidot_p5']:.4f}-{forced['ratio_psidot_p95']:.4f})")
     if natural.get("hz") is not None:
-        parts.append(f"natural {natural['hz']:.2f} +- {natural['hz_err']:.2f} Hz")
+        parts.append(f"natural {natural['hz']:.4g} +- {natural['hz_err']:.2g} Hz")
     print(", ".join(parts) + f" -> {run_dir}")
 
 

@@ -100,8 +100,12 @@ def initial_state(scene):
 
 
 def default_sample_rate(disk):
-    """25 samples per period of the bending mode, rounded up to 1, 2 or 5 x 10^k Hz."""
-    target = 25.0 * physics.natural_frequency_estimate(disk)
+    """20 samples per period of the rolling bending mode, rounded up to 1, 2 or 5 x 10^k Hz.
+
+    The mode's stiff-limit frequency :func:`pipeline.physics.rolling_bending_hz` (84.3 Hz on
+    the paper's disk: 2000 Hz).
+    """
+    target = 20.0 * physics.rolling_bending_hz(disk)
     decade = 10.0 ** math.floor(math.log10(target))
     return next(m * decade for m in (1, 2, 5, 10) if m * decade >= target)
 
@@ -116,7 +120,8 @@ def absolute_tolerance(scene, y0, rtol):
     """Per-component atol (state units) of a run at ``rtol``.
 
     ``rtol`` times each component's scale (R for x1, y1; 1 rad for the angles; the static
-    sag m g / K_w for w1; the larger of sqrt(g / R) and the starting rates for the rates),
+    sag m g / K_w for w1, and that times the rolling bending mode's angular frequency for w1';
+    the larger of sqrt(g / R) and the starting rates for the rates),
     so errors are relative to each signal's size; with the smooth friction law and d1 > 0
     the atol of theta''s knee coordinate u (the integrator's THETADOT slot) is at most
     ``KNEE_RESOLUTION`` x width: theta' to that fraction of the width w while it slips
@@ -130,7 +135,7 @@ def absolute_tolerance(scene, y0, rtol):
     """
     disk = scene.disk
     sag = disk.mass * scene.g / disk.stiffness  # static bending under the weight, m
-    omega_n = math.sqrt(disk.stiffness / (disk.mass / 6.0))
+    omega_n = 2.0 * math.pi * physics.rolling_bending_hz(disk)
     rate = max(math.sqrt(scene.g / disk.R), float(np.max(np.abs(y0[P.PHIDOT:P.PSIDOT + 1]))))
     scales = np.empty(P.N_STATE)
     scales[[P.X1, P.Y1]] = disk.R

@@ -318,7 +318,7 @@ def stiffness_section(*, quick=False, progress=None, repeats=None, widths=STIFFN
                 dist = rel_distance(traj.signals, flexible.signals, ("theta", "phidot", "Fz"))
                 late = rel_distance(traj.signals, flexible.signals, ("Fz", "w1"), start=0.5 * t_end)
                 dist["Fz_late"], dist["w1_late"] = late["Fz"], late["w1"]
-                row = {"E": E, "width": width, "natural_hz": physics.natural_frequency_estimate(scene.disk),
+                row = {"E": E, "width": width, "natural_hz": physics.rolling_bending_hz(scene.disk),
                        "model": model, "steps": traj.stats["steps"],
                        "rhs_evaluations": traj.stats["rhs_evaluations"], "run_s": float(np.median(times)),
                        "stop_reason": traj.stop_reason, "t_stop": traj.t_stop, "distance": dist,
@@ -439,7 +439,7 @@ def run_fuzz_scene(data, name="fuzz", *, analyze=True):
     fs = min(default_sample_rate(disk), FUZZ_FS_CAP)
     rec.update(R=disk.R, c=disk.c, E=disk.E, rho=disk.rho, nu=disk.nu, kind=scene.initial.kind,
                theta_deg=scene.initial.theta_deg, t_end=scene.t_end, fs=fs,
-               natural_hz=physics.natural_frequency_estimate(disk))
+               natural_hz=physics.rolling_bending_hz(disk))
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")

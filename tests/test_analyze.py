@@ -1,10 +1,12 @@
 """The analyze stage: its methods on synthetic signals, and end to end on a simulated scene."""
 import json
+import re
 
 import numpy as np
 import pytest
 
-from pipeline.analysis.frequencies import forced_tracks, natural_track, window_mean
+from pipeline.analysis.frequencies import forced_tracks, ratio_by_theta, rigid_nutation_ratio, window_mean
+from pipeline.analysis.natural import ESTIMATORS, natural_summary, natural_track, stick_mask
 from pipeline.analysis.measure import ANALYSES, measure
 from pipeline.scene import SceneError
 from pipeline.stages import run_analyze, run_simulate
@@ -43,13 +45,73 @@ def test_forced_track_follows_the_chirp_within_half_a_percent():
     assert np.nanmedian(np.abs(tracks["f_forced_Fz"] / truth - 1)) < 5e-3
     ratio = tracks["f_forced"] / tracks["psidot_hz"]
     assert np.nanmedian(ratio) == pytest.approx(0.79, rel=5e-3)
+    # The track starts within two periods of the 2 Hz start, on shorter windows with wider errors.
+    first = np.flatnonzero(good)[0]
+    assert tracks["t"][first] < 2 / 2.0
+    assert tracks["window_s"][first] < 0.6 * np.max(tracks["window_s"][tracks["t"] > 2.5])
+    assert abs(tracks["f_forced"][first] / truth[first] - 1) < 3 * tracks["f_forced_err"][first] / truth[first] + 5e-3
 
 
 def test_natural_track_finds_the_tone_within_0p1_hz():
     s, _ = synthetic()
-    track = natural_track(s, FS, unconstrained_hz=75.0)
+    track = natural_track(s, FS, (50.0, 120.0))
     assert abs(np.nanmedian(track.hz) - 80.3) < 0.1
     assert np.nanmedian(track.hz_err) < 0.1
+
+
+def stick_slip_signal(stick_s, slip_s=0.4, stick_hz=50.0, slip_hz=80.0, duration=8.0):
+    """w1 ringing at ``stick_hz`` while theta' = 0 and at ``slip_hz`` while it slips, phase-continuous."""
+    t = np.arange(int(duration * FS) + 1) / FS
+    stuck = (t % (stick_s + slip_s)) < stick_s
+    phase = 2 * np.pi * np.cumsum(np.where(stuck, stick_hz, slip_hz)) / FS
+    w1 = -1e-4 + 1e-6 * np.sin(phase) + 1e-9 * np.random.default_rng(5).standard_normal(t.size)
+    return {"t": t, "w1": w1, "thetadot": np.where(stuck, 0.0, 0.3)}, stuck
+
+
+def test_natural_frequency_is_measured_per_phase_and_the_error_covers_the_estimators():
+    s, stuck = stick_slip_signal(stick_s=0.3)
+    stick = stick_mask(s["thetadot"], sign_law="smooth", width=1e-7, d1=30.0)
+    assert np.array_equal(stick, stuck)
+    references = {"rim_held_hz": 50.0, "free_hz": 100.0, "rolling_hz": 80.0}
+    track = natural_track(s, FS, (40.0, 120.0))
+    out = natural_summary(s, FS, track, stick=stick, references=references, predicted={"slip": 80.0, "stick": 50.0})
+    assert out["stick_fraction"] == pytest.approx(np.mean(stuck)) and 0.4 < out["stick_fraction"] < 0.46
+    assert out["slip_hz"] == pytest.approx(80.0, abs=0.3) and out["stick_hz"] == pytest.approx(50.0, abs=0.3)
+    for phase in ("slip", "stick"):
+        values = [v for v in out[f"{phase}_estimators"].values() if v is not None]
+        assert len(values) >= 3
+        assert out[f"{phase}_hz_err"] >= 0.5 * (max(values) - min(values))
+    # Over the whole run the estimators disagree (the tone jumps): the error says so.
+    values = [out["estimators"][name] for name in ESTIMATORS if out["estimators"][name] is not None]
+    assert out["hz_err"] >= 0.5 * (max(values) - min(values)) > 1.0
+
+
+def test_a_stick_too_short_to_measure_is_null_with_its_reason():
+    s, stuck = stick_slip_signal(stick_s=0.015)
+    stick = stick_mask(s["thetadot"], sign_law="smooth", width=1e-7, d1=30.0)
+    track = natural_track(s, FS, (40.0, 120.0))
+    out = natural_summary(s, FS, track, stick=stick, references={"rim_held_hz": 50.0, "free_hz": 100.0,
+                                                                "rolling_hz": 80.0},
+                          predicted={"slip": 80.0, "stick": 50.0})
+    assert out["stick_hz"] is None and re.search(r"lasts 15(\.5)? ms = 0\.[78]\d? cycles", out["stick_reason"])
+    assert out["slip_hz"] == pytest.approx(80.0, abs=0.5)
+    assert "slip_reason" not in out
+
+
+def test_nothing_sticks_without_d1():
+    assert not stick_mask(np.zeros(5), sign_law="smooth", width=1e-7, d1=0.0).any()
+    assert stick_mask(np.array([0.0, 1e-7, 1e-5]), sign_law="exact", width=1e-7, d1=1.0).tolist() == [True, False,
+                                                                                                       False]
+
+
+def test_ratios_are_binned_by_theta_in_degrees():
+    theta = np.radians(np.array([20.2, 19.6, 19.4, 18.9, 10.0]))
+    ratio = np.array([0.8, 0.9, np.nan, 1.0, 2.0])
+    rows = ratio_by_theta(theta, {"r": ratio})
+    assert [row["theta_deg"] for row in rows] == [20.0, 19.0, 10.0]
+    assert [row["frames"] for row in rows] == [2, 2, 1]
+    assert rows[0]["r"] == pytest.approx(0.85) and rows[1]["r"] == pytest.approx(1.0)
+    assert rigid_nutation_ratio(np.radians(20.0)) / np.cos(np.radians(20.0)) == pytest.approx(0.8402, abs=1e-4)
 
 
 def test_window_mean_of_a_line_is_its_centre_value():
@@ -70,12 +132,25 @@ def test_end_to_end_summary_has_every_field_with_units(paper_run):
     assert on_disk["forced"]["ratio_psidot_median"] == pytest.approx(summary["forced"]["ratio_psidot_median"])
     for key in ("ratio_psidot_median", "ratio_psidot_p5", "ratio_psidot_p95", "correlation_psidot"):
         assert isinstance(on_disk["forced"][key], float)
-    for key in ("hz", "hz_err", "predicted_hz", "unconstrained_hz"):
-        assert isinstance(on_disk["natural"][key], float)
+    natural = on_disk["natural"]
+    for key in ("hz", "hz_err", "predicted_hz", "rim_held_hz", "free_hz", "rolling_hz", "slip_hz", "slip_hz_err",
+                "stick_fraction", "stick_predicted_hz"):
+        assert isinstance(natural[key], float)
+    # The references against their closed forms (modal masses m/3, m/12, 2m/15).
+    disk = make_scene(t_end=6.0).disk
+    for key, mass in (("rim_held_hz", 1 / 3), ("free_hz", 1 / 12), ("rolling_hz", 2 / 15)):
+        assert natural[key] == pytest.approx(np.sqrt(disk.stiffness / (mass * disk.mass)) / (2 * np.pi), rel=3e-3)
+    assert 0.02 < natural["stick_fraction"] < 0.2
+    assert natural["stick_hz"] is None and "cycles" in natural["stick_reason"]
+    assert natural["slip_hz"] == pytest.approx(natural["slip_predicted_hz"], abs=3 * natural["slip_hz_err"])
+    assert natural["stick_predicted_hz"] == pytest.approx(natural["rim_held_hz"], rel=0.02)
     contact = on_disk["contact"]
     assert set(contact["slip_onset_s"]) == {"0.2", "0.3", "0.5"}
     assert {"liftoff_s", "min_normal_N", "min_normal_t"} <= set(contact)
-    assert {"n", "n_err", "t0", "t0_err", "window_s"} <= set(on_disk["rise_fit"])
+    assert {"n", "n_err", "t0", "t0_err", "window_s", "window_spread", "t0_beyond_data_s"} <= set(on_disk["rise_fit"])
+    rows = on_disk["forced"]["ratio_vs_theta"]
+    assert rows[0]["theta_deg"] >= 18.0 and sum(row["frames"] for row in rows) == on_disk["forced"]["frames"]
+    assert isinstance(on_disk["forced"]["ratio_wobble_pred_b0_median"], float)
     with np.load(paper_run / "analysis.npz") as npz:
         names = set(npz.files)
         for name in ("t", "f_forced", "f_forced_err", "psidot_hz", "phidot_hz", "f_wobble_pred", "f_natural",
@@ -86,7 +161,7 @@ def test_end_to_end_summary_has_every_field_with_units(paper_run):
         assert 0.7 < on_disk["forced"]["ratio_psidot_median"] < 0.9
         assert on_disk["forced"]["correlation_psidot"] > 0.99
         assert 0.9 < on_disk["forced"]["ratio_wobble_pred_median"] < 1.1
-        assert on_disk["natural"]["hz"] == pytest.approx(on_disk["natural"]["predicted_hz"], rel=0.01)
+        assert abs(natural["hz"] - natural["predicted_hz"]) <= 2 * natural["hz_err"] < 6.0
         assert np.all(np.isfinite(npz["f_wobble_pred"]))
 
 
@@ -103,7 +178,9 @@ def test_too_short_run_skips_the_forced_analysis_with_a_reason():
     s = simulate(traj_scene, fs=1000.0).signals
     result = measure(s, traj_scene, 1000.0, analyses=ANALYSES)
     assert "forced" in result.summary["skipped"] and "rise_fit" in result.summary["skipped"]
-    assert result.summary["natural"]["hz"] == pytest.approx(84.3, abs=1.0)
+    natural = result.summary["natural"]
+    # The first second sticks 28 % of the time: the whole-run estimators disagree, and say so.
+    assert abs(natural["hz"] - 84.3) <= natural["hz_err"] and natural["slip_hz"] == pytest.approx(84.3, abs=1.5)
 
 
 def test_missing_run_names_the_fix(tmp_path):

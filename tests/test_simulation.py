@@ -1,4 +1,4 @@
-"""Checks the integrated motion must pass (PHYSICS.md, 'Checks that must hold')."""
+"""Checks the integrated motion must pass (docs/model.md, 'Checks that must hold')."""
 import math
 
 import numpy as np

@@ -6,11 +6,13 @@ Forced frequency
     ``FORCED_CYCLES`` cycles of the local guess ``|psi'| / 2 pi``, searching
     ``guess * (1 +- FORCED_BAND)``. The band is wide (0.4x to 1.6x psi') so that the
     measurement does not presuppose the paper's claim that the forced frequency *is*
-    psi'; it only keeps the bending mode and the sag out.
+    psi'; it only keeps the bending mode and the sag out. An 8-cycle window centred on the
+    start cannot lie inside the signal before 4 cycles (about 3 wobble periods), so the
+    frames before the first 8-cycle frame come from windows of ``START_CYCLES`` cycles:
+    the track starts within the first two wobble periods, with the wider error bars of the
+    shorter window (its resolution is half as fine).
 Natural frequency
-    The bending mode is tracked by :func:`pipeline.spectral.track_frequency` in a band
-    around the unconstrained estimate ``sqrt(K_w / (m/6)) / 2 pi`` (0.5x to 2x), then
-    again within +-10 % of where it rings clearly (see :func:`natural_track`).
+    See :mod:`pipeline.analysis.natural`.
 Predictions
     At each frame the mean theta and phi' over the frame's window define the
     instantaneous pseudosteady motion; :func:`pipeline.physics.linearize.wobble_frequency_track`
@@ -22,9 +24,8 @@ from .. import spectral
 from ..physics import linearize
 
 FORCED_CYCLES = 8
+START_CYCLES = 4
 FORCED_BAND = 0.6
-NATURAL_BAND = (0.5, 2.0)
-NATURAL_REFINE = 0.1
 
 
 def window_mean(t, x, centres, half_width):
@@ -62,6 +63,27 @@ def on_grid(track, t):
     return tuple(out)
 
 
+def forced_track(x, fs, guess):
+    """Forced-frequency track of ``x`` from the first frames on (:class:`pipeline.spectral.Track`).
+
+    ``FORCED_CYCLES``-cycle windows, preceded by ``START_CYCLES``-cycle windows for the
+    frames before the first of them (see the module docstring).
+    """
+    options = dict(f_guess=guess, rel_band=FORCED_BAND)
+    main = spectral.track_adaptive(x, fs, cycles=FORCED_CYCLES, **options)
+    head = int(np.ceil((main.t[0] + 0.5 * main.window_s[0]) * fs)) + 1  # what the start frames can reach
+    try:
+        # A fine hop finds the first window that fits; every fourth frame is kept from there.
+        start = spectral.track_adaptive(x[:head], fs, cycles=START_CYCLES, hop_s=main.hop_s / 8, **options)
+    except ValueError:  # nothing shorter fits
+        return main
+    early = np.flatnonzero(start.t < main.t[0])[::4]
+    return spectral.Track(
+        **{name: np.concatenate([getattr(start, name)[early], getattr(main, name)])
+           for name in ("t", "hz", "hz_err", "amplitude", "window_s", "snr")},
+        hop_s=main.hop_s, method=main.method)
+
+
 def forced_tracks(s, fs, *, source="w1"):
     """Forced-frequency tracks of ``source`` (w1, or Fz for the rigid model), Fz and |F_t|.
 
@@ -86,12 +108,11 @@ def forced_tracks(s, fs, *, source="w1"):
     """
     t = s["t"]
     guess = (t, np.maximum(np.abs(s["psidot"]) / (2 * np.pi), 1e-3))
-    options = dict(f_guess=guess, rel_band=FORCED_BAND, cycles=FORCED_CYCLES)
-    w1 = spectral.track_adaptive(s[source], fs, **options)
+    w1 = forced_track(s[source], fs, guess)
     out = {"t": w1.t, "f_forced": w1.hz, "f_forced_err": w1.hz_err, "amplitude_forced": w1.amplitude,
            "window_s": np.asarray(w1.window_s)}
     for name, x in (("Fz", s["Fz"]), ("Ft", np.hypot(s["Fx"], s["Fy"]))):
-        track = spectral.track_adaptive(x, fs, **options)
+        track = forced_track(x, fs, guess)
         out[f"f_forced_{name}"], out[f"f_forced_{name}_err"], _ = on_grid(track, w1.t)
     half = 0.25 * out["window_s"]
     out["psidot_hz"] = window_mean(t, np.abs(s["psidot"]), w1.t, half) / (2 * np.pi)
@@ -101,30 +122,44 @@ def forced_tracks(s, fs, *, source="w1"):
     return out
 
 
-def natural_track(s, fs, unconstrained_hz):
-    """Bending-mode track of w1 (:class:`pipeline.spectral.Track`, Hz and m).
+def rigid_nutation_ratio(theta):
+    """Wobble of the rigid disk rolling with its centre at rest, over |phi'|: sqrt((3 + sin^2 theta) / 5).
 
-    Two passes: a wide band (``NATURAL_BAND`` x the unconstrained estimate) finds the
-    mode in the frames where it rings clearly (local SNR at or above the median); the
-    track is then redone within ``NATURAL_REFINE`` of their median frequency, so frames
-    in which the mode has decayed between excitations cannot lock onto harmonics of
-    the forced vibration.
+    Over |psi'| = |phi'| cos(theta) (b = 0) it is this divided by cos(theta).
     """
-    nyquist_band = 0.45 * fs
-    wide = spectral.track_frequency(s["w1"], fs, fmin=NATURAL_BAND[0] * unconstrained_hz,
-                                    fmax=min(NATURAL_BAND[1] * unconstrained_hz, nyquist_band))
-    good = np.isfinite(wide.hz)
-    if not good.any():
-        return wide
-    clear = good & (wide.snr >= np.median(wide.snr[good]))
-    centre = float(np.median(wide.hz[clear]))
-    return spectral.track_frequency(s["w1"], fs, fmin=centre * (1 - NATURAL_REFINE),
-                                    fmax=min(centre * (1 + NATURAL_REFINE), nyquist_band))
+    return np.sqrt((3.0 + np.sin(theta) ** 2) / 5.0)
 
 
-def predicted_frequencies(theta_mean, phidot_mean, params):
-    """Undamped wobble and bending frequencies of the instantaneous pseudosteady motion, Hz."""
-    return linearize.wobble_frequency_track(theta_mean, phidot_mean, params)
+def ratio_by_theta(theta, ratios, *, bin_deg=1.0):
+    """Median of each ratio track in bins of the inclination.
+
+    Parameters
+    ----------
+    theta : ndarray, shape (k,)
+        Inclination at each frame, rad.
+    ratios : dict of str to ndarray, shape (k,)
+        Ratio tracks (dimensionless), NaN where undefined.
+    bin_deg : float, keyword-only
+        Bin width, degrees; bins are centred on multiples of it.
+
+    Returns
+    -------
+    list of dict
+        One per bin holding a frame, by falling theta: ``theta_deg`` (the bin centre), the
+        median of each ratio (None where it has no finite frame) and ``frames``.
+    """
+    degrees = np.degrees(np.asarray(theta, dtype=float))
+    index = np.round(degrees / bin_deg)
+    rows = []
+    for k in np.unique(index[np.isfinite(index)])[::-1]:
+        inside = index == k
+        row = {"theta_deg": float(k * bin_deg)}
+        for name, ratio in ratios.items():
+            values = ratio[inside & np.isfinite(ratio)]
+            row[name] = float(np.median(values)) if values.size else None
+        row["frames"] = int(np.count_nonzero(inside))
+        rows.append(row)
+    return rows
 
 
 def summary_of_track(hz, hz_err):

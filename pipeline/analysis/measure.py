@@ -7,12 +7,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import physics
+from ..physics import linearize
 from ..spectral import ratio_statistics
 from .contact import contact_diagnostics, friction_ratio
 from .frequencies import (
-    FORCED_BAND, FORCED_CYCLES, NATURAL_BAND, forced_tracks, natural_track, on_grid, predicted_frequencies,
-    summary_of_track, window_mean,
+    FORCED_BAND, FORCED_CYCLES, START_CYCLES, forced_tracks, on_grid, ratio_by_theta, summary_of_track, window_mean,
 )
+from .natural import SEARCH_BAND, natural_summary, natural_track, stick_mask
 from .rise import fit_rise
 
 #: The analyses a scene can ask for (``analysis: [...]``); all by default.
@@ -22,9 +23,9 @@ ANALYSES = ("forced", "natural", "contact", "rise_fit")
 TRACK_UNITS = {
     "t": "s", "f_forced": "Hz", "f_forced_err": "Hz", "f_forced_Fz": "Hz", "f_forced_Fz_err": "Hz",
     "f_forced_Ft": "Hz", "f_forced_Ft_err": "Hz", "amplitude_forced": "m", "window_s": "s",
-    "psidot_hz": "Hz", "phidot_hz": "Hz", "ratio_psidot": "1", "f_wobble_pred": "Hz",
-    "f_natural": "Hz", "f_natural_err": "Hz", "f_natural_pred": "Hz", "amplitude_natural": "m",
-    "theta_mean": "rad", "phidot_mean": "rad/s", "contact_t": "s", "friction_ratio": "1",
+    "psidot_hz": "Hz", "phidot_hz": "Hz", "ratio_psidot": "1", "f_wobble_pred": "Hz", "f_wobble_pred_b0": "Hz",
+    "f_natural": "Hz", "f_natural_err": "Hz", "f_natural_pred": "Hz", "f_natural_stick_pred": "Hz",
+    "amplitude_natural": "m", "theta_mean": "rad", "phidot_mean": "rad/s", "contact_t": "s", "friction_ratio": "1",
 }
 
 
@@ -61,7 +62,7 @@ def measure(s, scene, fs, *, analyses=ANALYSES):
     Analysis
     """
     p = physics.parameter_vector(scene)
-    unconstrained = physics.natural_frequency_estimate(scene.disk)
+    references = linearize.reference_frequencies(p)
     summary = {"analyses": list(analyses), "skipped": {}}
     tracks = {}
     if scene.model != "flexible" and "natural" in analyses:
@@ -81,9 +82,10 @@ def measure(s, scene, fs, *, analyses=ANALYSES):
         else:
             tracks["ratio_psidot"] = tracks["f_forced"] / tracks["psidot_hz"]
     natural = "natural" in analyses
+    band = (SEARCH_BAND[0] * min(references.values()), SEARCH_BAND[1] * max(references.values()))
     if natural:
         try:
-            track = natural_track(s, fs, unconstrained)
+            track = natural_track(s, fs, band)
         except ValueError as exc:  # too short, or the band lies above the sampled range
             summary["skipped"]["natural"] = str(exc)
             natural = False
@@ -94,39 +96,56 @@ def measure(s, scene, fs, *, analyses=ANALYSES):
             tracks["phidot_mean"] = window_mean(s["t"], s["phidot"], track.t, 0.25 * track.window_s)
         tracks["f_natural"], tracks["f_natural_err"], tracks["amplitude_natural"] = on_grid(track, tracks["t"])
     if want_forced or natural:
-        wobble, bending = predicted_frequencies(tracks["theta_mean"], tracks["phidot_mean"], p)
+        wobble, bending = linearize.wobble_frequency_track(tracks["theta_mean"], tracks["phidot_mean"], p)
         if want_forced:
             tracks["f_wobble_pred"] = wobble
+            tracks["f_wobble_pred_b0"], _ = linearize.wobble_frequency_track(tracks["theta_mean"],
+                                                                             tracks["phidot_mean"], p, b=0.0)
         if natural:
             tracks["f_natural_pred"] = bending
+            _, tracks["f_natural_stick_pred"] = linearize.wobble_frequency_track(
+                tracks["theta_mean"], tracks["phidot_mean"], p, hold_theta=True)
 
     if "forced" in analyses:
         f = tracks["f_forced"]
+        ratios = {"ratio_psidot": tracks["ratio_psidot"], "ratio_phidot": f / tracks["phidot_hz"],
+                  "ratio_wobble_pred": f / tracks["f_wobble_pred"]}
         forced = {
             **_ratios(f, tracks["psidot_hz"], "psidot"),
             **_ratios(f, tracks["phidot_hz"], "phidot"),
             **_ratios(f, tracks["f_wobble_pred"], "wobble_pred"),
+            "ratio_wobble_pred_b0_median": ratio_statistics(f, tracks["f_wobble_pred_b0"])["median"],
+            "ratio_vs_theta": ratio_by_theta(tracks["theta_mean"], ratios),
             "from_Fz": _ratios(tracks["f_forced_Fz"], tracks["psidot_hz"], "psidot"),
             "from_Ft": _ratios(tracks["f_forced_Ft"], tracks["psidot_hz"], "psidot"),
             "frames": int(np.count_nonzero(np.isfinite(f))),
+            "first_frame_s": _first_finite(tracks["t"], f),
             "source": source,
             "amplitude_m": _median(tracks["amplitude_forced"]),
             "method": (f"Gaussian-window peak track of {source} (and of Fz, |F_t|) following |psi'|/2pi: "
-                       f"{FORCED_CYCLES} cycles per window, search band {1 - FORCED_BAND:g}-{1 + FORCED_BAND:g} "
-                       f"x |psi'|/2pi, log-parabolic peak interpolation; predicted: undamped wobble of the "
-                       f"instantaneous pseudosteady motion (linearized)"),
+                       f"{FORCED_CYCLES} cycles per window ({START_CYCLES} before the first such frame), search "
+                       f"band {1 - FORCED_BAND:g}-{1 + FORCED_BAND:g} x |psi'|/2pi, log-parabolic peak "
+                       f"interpolation; predicted: undamped wobble of the steady motion at each frame's theta and "
+                       f"phi', with b = steady_b(theta, phi') (b = 0 for ..._b0)"),
         }
         summary["forced"] = forced
     if natural:
-        stats = summary_of_track(tracks["f_natural"], tracks["f_natural_err"])
+        stick = stick_mask(s["thetadot"], sign_law=scene.friction.sign, width=scene.friction.width,
+                           d1=scene.dissipation.d[0])
+        predicted = {"slip": _median(tracks["f_natural_pred"]), "stick": _median(tracks["f_natural_stick_pred"])}
+        tracker = summary_of_track(tracks["f_natural"], tracks["f_natural_err"])
         summary["natural"] = {
-            **stats,
-            "predicted_hz": _median(tracks["f_natural_pred"]),
-            "unconstrained_hz": unconstrained,
+            **natural_summary(s, fs, track, stick=stick, references=references, predicted=predicted),
+            "predicted_hz": predicted["slip"],
+            "spread_hz": tracker["spread_hz"],
+            "frames": tracker["frames"],
             "amplitude_m": _median(tracks["amplitude_natural"]),
-            "method": (f"Gaussian-window peak track of w1 in {NATURAL_BAND[0]:g}-{NATURAL_BAND[1]:g} x the "
-                       f"unconstrained estimate sqrt(K_w/(m/6))/2pi; predicted: bending mode of the "
-                       f"linearized pseudosteady motion"),
+            "method": (f"median of four estimators on w1 (Gaussian-window peak track in {band[0]:.4g}-{band[1]:.4g} "
+                       f"Hz, {SEARCH_BAND[0]:g} x the lowest and {SEARCH_BAND[1]:g} x the highest reference, then "
+                       f"+-10 %; Hilbert instantaneous frequency and mean phase advance of the band-passed w1; FFT "
+                       f"peaks), error: the tracker's per-frame error and half the estimators' range in quadrature; "
+                       f"predicted: bending mode of the linearized steady motion with theta' free (slip) and with "
+                       f"theta held (stick)"),
         }
     if "contact" in analyses:
         summary["contact"] = contact_diagnostics(s["t"], s["Fx"], s["Fy"], s["Fz"], mu=scene.mu)
@@ -140,6 +159,11 @@ def measure(s, scene, fs, *, analyses=ANALYSES):
     if not summary["skipped"]:
         del summary["skipped"]
     return Analysis(summary=summary, tracks=tracks)
+
+
+def _first_finite(t, x):
+    good = np.isfinite(x)
+    return float(t[good][0]) if good.any() else None
 
 
 def _median(x):

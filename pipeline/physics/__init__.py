@@ -9,11 +9,12 @@ from .dynamics import (EVENT_NAMES, JACOBIAN_COLUMNS, STOP_EVENTS, difference_li
 from .coordinates import knee_offset, knee_rate, to_integration, to_physical
 from .friction import SIGN_LAWS
 from .initial import axis_spin, from_coordinates, pseudosteady
+from .linearize import rolling_hz
 
 __all__ = [
     "EVENT_NAMES", "JACOBIAN_COLUMNS", "STOP_EVENTS", "difference_limit", "events", "mechanical_energy", "motion",
     "observe", "rhs", "knee_offset", "knee_rate", "to_integration", "to_physical",
-    "axis_spin", "from_coordinates", "pseudosteady", "parameter_vector", "natural_frequency_estimate",
+    "axis_spin", "from_coordinates", "pseudosteady", "parameter_vector", "rolling_bending_hz",
 ]
 
 
@@ -35,6 +36,12 @@ def parameter_vector(scene):
     return p
 
 
-def natural_frequency_estimate(disk):
-    """Unconstrained bending frequency sqrt(K_w / (m/6)) / 2 pi of the w1 mode, Hz."""
-    return math.sqrt(disk.stiffness / (disk.mass / 6.0)) / (2.0 * math.pi)
+def rolling_bending_hz(disk):
+    """The bending mode of ``disk`` rolling with theta free, stiff limit: sqrt(K_w / (2m/15)) / 2 pi, Hz.
+
+    The frequency scale of the bending mode (``docs/model.md``, "The bending mode's reference
+    frequencies"); :func:`pipeline.physics.linearize.reference_frequencies` gives the others.
+    """
+    p = np.zeros(P.N_PARAMS)
+    p[P.MASS], p[P.STIFFNESS] = disk.mass, disk.stiffness
+    return rolling_hz(p)

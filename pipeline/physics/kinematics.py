@@ -49,6 +49,27 @@ def frame(phi, theta, radius):
     return a1, a2, n, rho
 
 
+def contact_path(x1, y1, phi, theta, radius):
+    """The x-y path of the contact point P = r1 + rho (the arm of :func:`frame`), m.
+
+    Parameters
+    ----------
+    x1, y1 : ndarray, shape (n,)
+        The reference centre, m.
+    phi, theta : ndarray, shape (n,)
+        Heading and inclination, rad.
+    radius : float
+        Disk radius R, m.
+
+    Returns
+    -------
+    x, y : ndarray, shape (n,)
+        P in the fixed axes, m.
+    """
+    ct = np.cos(theta)
+    return x1 + radius * ct * np.sin(phi), y1 - radius * ct * np.cos(phi)
+
+
 @numba.njit(cache=True)
 def angular_velocity(a1, n, phidot, thetadot, psidot):
     """omega = phi' e_z + theta' a1 + psi' n, rad/s."""

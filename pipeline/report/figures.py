@@ -128,3 +128,53 @@ def energy_budget(t, energy, dissipated):
     bottom.set(xlabel="t (s)", ylabel="(E + W - E(0)) / E(0)")
     bottom.grid(alpha=0.3)
     return fig
+
+
+def ratio_against_theta(theta_deg, ratios, *, nutation, title):
+    """Forced-frequency ratios against the inclination, with the rigid-disk nutation drawn over them.
+
+    Parameters
+    ----------
+    theta_deg : ndarray, shape (k,)
+        Inclination at each frame, degrees.
+    ratios : sequence of (label, ratio, ratio_err)
+        Per-frame ratios (dimensionless) and their 1-sigma errors (or None).
+    nutation : sequence of (label, theta_deg, ratio)
+        Reference curves, e.g. the rigid disk's sqrt((3 + sin^2 theta) / 5) over phi'.
+    """
+    fig, ax = _axes(title, "theta (deg)", "ratio", size=TALL)
+    for label, ratio, err in ratios:
+        ax.errorbar(theta_deg, ratio, yerr=err, fmt=".", ms=3, lw=0.6, capsize=0, label=label)
+    for label, x, y in nutation:
+        ax.plot(x, y, "-", lw=1.2, label=label)
+    ax.invert_xaxis()  # time runs to the right: theta falls
+    ax.legend(loc="best", fontsize="small")
+    return fig
+
+
+def natural_phases(t, traces, stick, *, references, title):
+    """Instantaneous frequency of the bending mode, stick phases shaded, references drawn.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Time, s.
+    traces : sequence of (label, hz)
+        Instantaneous frequencies, Hz, shape (n,), NaN where not drawn.
+    stick : ndarray of bool, shape (n,)
+        Samples at which theta' sticks.
+    references : sequence of (label, hz)
+        Horizontal lines, Hz (None: not drawn).
+    """
+    fig, ax = _axes(title, "t (s)", "frequency (Hz)", size=TALL)
+    for (label, hz), colour in zip(traces, ("0.3", "tab:orange")):
+        ax.plot(t, hz, lw=0.5, color=colour, label=label)
+    ax.fill_between(t, 0, 1, where=stick, transform=ax.get_xaxis_transform(), color="tab:orange", alpha=0.25,
+                    lw=0, label="theta' sticks")
+    for (label, value), colour in zip(references, ("tab:blue", "tab:green", "tab:red", "tab:purple", "tab:brown")):
+        if value is not None:
+            ax.axhline(value, ls="--", lw=0.9, color=colour, label=f"{label}: {value:.4g} Hz")
+    values = [v for _, v in references if v is not None]
+    ax.set_ylim(0.8 * min(values), 1.1 * max(values))
+    ax.legend(loc="upper left", fontsize="x-small", ncols=2)
+    return fig

@@ -12,7 +12,7 @@ from .common import (
 
 #: Columns of tracks.csv (the DVC plot): frame time and the frequency tracks, s and Hz.
 PLOT_COLUMNS = ("t", "f_forced", "f_forced_err", "psidot_hz", "phidot_hz", "f_wobble_pred", "f_natural",
-                "f_natural_pred")
+                "f_natural_pred", "f_natural_stick_pred")
 
 
 def requested_analyses(scene):

@@ -6,12 +6,13 @@ and ``DIR/analysis.npz`` and writes, as the scene's ``audio:`` settings ask:
 ``audio/physical.wav`` (kind ``physical``)
     The disk's own free-plate bending modes (:mod:`pipeline.audio.plate`) driven at the
     rim by the simulated normal-force fluctuation ``Fz - mean(Fz)``, in real time (file
-    time = simulated time, factor 1). Mode placement: the (0,1) mode -- the model's
-    ``w1`` -- sits at the measured bending frequency ``analysis.json natural.hz``; every
-    other mode at that frequency times its eigenvalue ratio ``lam^2 / lam_01^2``. (The
-    Kirchhoff plate formula for all of them is recorded too, as ``plate_hz``; the measured
-    frequency differs from it because the rolling contact changes the mode's effective
-    mass, README "natural". Without a measured value the plate formula is used.) The
+    time = simulated time, factor 1). Mode placement: the axisymmetric (0,1) mode, the
+    free-plate mode the model's ``w1`` stands for (w1's paraboloid vanishes on the rim, so it
+    is not itself a free-plate mode: ``docs/model.md``), sits at the measured bending
+    frequency ``analysis.json natural.hz``; every other mode at that frequency times its
+    eigenvalue ratio ``lam^2 / lam_01^2``. (The Kirchhoff plate formula for all of them is
+    recorded too, as ``plate_hz``: 85.9 Hz for (0,1) on the paper's disk, against the measured
+    ~84 Hz of the rolling w1. Without a measured value the plate formula is used.) The
     force is brought to the audio rate band-limited (``resample_poly``), so it carries
     nothing above the simulation's ``fs / 2``; it is faded in over ``settle_s`` of
     simulated time (default 1 s) so the start-up transient of ``w1`` (a pseudosteady

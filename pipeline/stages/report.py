@@ -8,7 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.frequencies import rigid_nutation_ratio
+from ..analysis.natural import instantaneous_frequency, stick_mask
 from ..io import atomic_path, read_json
+from ..physics.kinematics import contact_path
 from ..report import figures
 from .analyze import load_run
 from .common import AUDIO, SUMMARY, TRACKS, prepare_output_dir
@@ -34,6 +37,11 @@ def planned_figures(run_dir):
         ]
         if "forced" in summary:
             plan.append(("ratio.png", "forced frequency over |psi'|/2pi, |phi'|/2pi and the predicted wobble"))
+            plan.append(("ratio_theta.png", "forced frequency over |psi'|/2pi and |phi'|/2pi against theta, with "
+                                            "the rigid disk's nutation sqrt((3 + sin^2 theta)/5) drawn over them"))
+        if (summary.get("natural") or {}).get("hz") is not None:
+            plan.append(("natural.png", "the bending mode's instantaneous frequency, stick phases shaded, with its "
+                                        "predictions and the rim-held, rolling and free references"))
         if "contact" in summary:
             plan.append(("contact.png", "friction needed for rolling against mu, slip onset, normal force"))
     audio = read_json(run_dir / AUDIO) or {}
@@ -67,9 +75,8 @@ def _draw(name, s, record, tracks, summary, run_dir):
     if name == "normal.png":
         return figures.time_series(t, s["Fz"] / erc, title=f"{label}: normal force", ylabel="Fz / (E R c)")
     if name == "path.png":
-        cos_theta = np.cos(s["theta"])
-        return figures.contact_path(s["x1"] + disk["R"] * cos_theta * np.sin(s["phi"]),
-                                    s["y1"] - disk["R"] * cos_theta * np.cos(s["phi"]), title=f"{label}: path of P")
+        return figures.contact_path(*contact_path(s["x1"], s["y1"], s["phi"], s["theta"], disk["R"]),
+                                    title=f"{label}: path of P")
     if name == "energy.png":
         return figures.energy_budget(t, s["energy"], s["dissipated"])
     psidot_hz = np.abs(s["psidot"]) / (2 * np.pi)
@@ -90,12 +97,46 @@ def _draw(name, s, record, tracks, summary, run_dir):
                  ("forced / (|phi'|/2pi)", tracks["f_forced"] / tracks["phidot_hz"]),
                  ("forced / predicted wobble", tracks["f_forced"] / tracks["f_wobble_pred"])]
         return figures.ratio_track(tracks["t"], pairs, title=f"{label}: frequency ratios")
+    if name == "ratio_theta.png":
+        theta_deg = np.degrees(tracks["theta_mean"])
+        f, err = tracks["f_forced"], tracks["f_forced_err"]
+        curve = np.linspace(max(float(np.nanmin(theta_deg)), 0.1), float(np.nanmax(theta_deg)), 200)
+        nutation = rigid_nutation_ratio(np.radians(curve))
+        return figures.ratio_against_theta(
+            theta_deg, [("forced / (|psi'|/2pi)", f / tracks["psidot_hz"], err / tracks["psidot_hz"]),
+                        ("forced / (|phi'|/2pi)", f / tracks["phidot_hz"], err / tracks["phidot_hz"]),
+                        ("forced / predicted wobble", f / tracks["f_wobble_pred"], err / tracks["f_wobble_pred"])],
+            nutation=[("rigid nutation / |psi'| (b = 0)", curve, nutation / np.cos(np.radians(curve))),
+                      ("rigid nutation / |phi'|", curve, nutation)],
+            title=f"{label}: forced frequency against theta")
+    if name == "natural.png":
+        natural = summary["natural"]
+        stick = stick_mask(s["thetadot"], sign_law=scene["friction"]["sign"], width=scene["friction"]["width"],
+                           d1=scene["dissipation"]["d"][0])
+        traces = []
+        for phase, where, centre in (("slipping", ~stick, natural["hz"]), ("stuck", stick,
+                                                                          natural["stick_predicted_hz"])):
+            if centre is not None and where.any():
+                hz, _ = instantaneous_frequency(t, s["w1"], fs, centre, where)
+                traces.append((f"{phase}: band-passed around {centre:.4g} Hz", hz))
+        return figures.natural_phases(
+            t, traces, stick,
+            references=[("rim held", natural["rim_held_hz"]), ("predicted, theta held", natural["stick_predicted_hz"]),
+                        ("rolling (stiff limit)", natural["rolling_hz"]),
+                        ("predicted, theta' free", natural["slip_predicted_hz"]), ("free", natural["free_hz"])],
+            title=f"{label}: bending mode; measured {_pm_text(natural, 'hz')} (whole run),\n"
+                  f"{_pm_text(natural, 'slip_hz')} (slipping), {_pm_text(natural, 'stick_hz')} (stuck)")
     if name == "contact.png":
         contact = summary["contact"]
         return figures.contact_diagnostics(tracks["contact_t"], tracks["friction_ratio"], t, s["Fz"], mu=scene["mu"],
                                            slip_onset=contact["slip_onset_s"], liftoff_s=contact["liftoff_s"],
                                            min_normal=(contact["min_normal_t"], contact["min_normal_N"]))
     return _wav_spectrogram(name, run_dir)
+
+
+def _pm_text(block, key):
+    value, err = block.get(key), block.get(f"{key}_err")
+    return "unmeasured" if value is None else f"{value:.4g} +- {err:.2g} Hz"
 
 
 def _wav_spectrogram(name, run_dir):
