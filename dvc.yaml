@@ -79,6 +79,9 @@ stages:
         - data/${key}/audio
         - data/${key}/audio.json
         - pipeline/report/figures.py
+        - pipeline/analysis/frequencies.py
+        - pipeline/analysis/natural.py
+        - pipeline/physics/kinematics.py
         - pipeline/stages/report.py
       outs:
         - reports/${key}
@@ -87,10 +90,17 @@ stages:
     deps:
       - data
       - pipeline/report/html.py
+      - pipeline/report/claims.py
+      - pipeline/analysis/material.py
+      - pipeline/physics/kinematics.py
       - pipeline/stages/index.py
+      - pipeline/stages/compare.py
     outs:
       - reports/index.html
       - reports/compare
+    metrics:
+      - reports/claims.json:
+          cache: false
 
 # The paper's claim per shipped scene of params.yaml (analyze's tracks.csv; a stage's own plot
 # takes one column): the forced frequency of the vibration against psi' and phi' and against the
@@ -108,7 +118,7 @@ plots:
       x: t
       y_label: Hz
       y:
-        data/pseudosteady/tracks.csv: &natural [f_natural, f_natural_pred]
+        data/pseudosteady/tracks.csv: &natural [f_natural, f_natural_pred, f_natural_stick_pred]
         data/soft/tracks.csv: *natural
         data/nonsteady/tracks.csv: *natural
         data/conservative/tracks.csv: *natural

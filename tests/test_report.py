@@ -1,4 +1,5 @@
 """The report: figures per scene, and index.html opened in a real headless Chromium."""
+import json
 import re
 import shutil
 import subprocess
@@ -45,6 +46,16 @@ def test_index_has_a_section_per_scene_and_the_material_table(project):
     text = page.read_text()
     assert text.count("<section id=") == 2 and "Material pairs" in text
     assert "forced / (|psi&#x27;|/2pi), median" in text
+
+
+def test_index_starts_with_the_verdicts_on_the_papers_claims(project):
+    root, page = project
+    claims = json.loads((root / "reports" / "claims.json").read_text())
+    assert claims["scenes"]["reference"] == "steel" and claims["scenes"]["softer"] == "soft"
+    assert claims["verdicts"]["9"] == "holds"  # the softer disk: louder, at the same forced pitch
+    assert claims["verdicts"]["4"] == "holds in shape, not in value"  # forced / psi' ~ 0.8, not 1
+    text = page.read_text()
+    assert text.index('id="claims"') < text.index("<section id=")
 
 
 def chromium(*args, user_data_dir):

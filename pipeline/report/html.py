@@ -14,7 +14,16 @@ th { background: #f3f3f3; } td:first-child, th:first-child { text-align: left; }
 figure { margin: 1rem 0; } figure img { max-width: 100%; border: 1px solid #eee; }
 figcaption { font-size: .85rem; color: #555; }
 nav a { margin-right: 1rem; } .audio { margin: .5rem 0; } .note { color: #555; font-size: .9rem; }
+table.claims td { text-align: left; vertical-align: top; } table.claims .why { color: #555; font-size: .85rem; }
+table.claims ul { margin: 0; padding-left: 1rem; font-size: .8rem; }
+td.verdict { font-weight: 600; white-space: nowrap; }
+.v-holds { background: #d8f0d8; } .v-shape { background: #fbeec0; } .v-fails { background: #f6d0cc; }
+.v-untestable { background: #e4e4e4; } .v-none { background: #fff; font-style: italic; }
 """
+
+#: CSS class of each verdict of :mod:`pipeline.report.claims` (None: not measured).
+VERDICT_CLASS = {"holds": "v-holds", "holds in shape, not in value": "v-shape", "does not hold": "v-fails",
+                 "not testable in this model": "v-untestable", None: "v-none"}
 
 LOAD_CHECK = """
 <script>
@@ -66,14 +75,23 @@ def _metrics(section):
         ("forced / (|psi'|/2pi), median", forced.get("ratio_psidot_median"), ""),
         ("forced / (|psi'|/2pi), 5-95 %", _range(forced, "psidot"), ""),
         ("correlation with |psi'|", _fmt_digits(forced.get("correlation_psidot"), 6), ""),
-        ("forced / predicted wobble, median", forced.get("ratio_wobble_pred_median"), ""),
-        ("natural frequency", _pm(natural.get("hz"), natural.get("hz_err")), "Hz"),
-        ("natural, predicted (linearized)", natural.get("predicted_hz"), "Hz"),
-        ("natural, unconstrained sqrt(K/(m/6))/2pi", natural.get("unconstrained_hz"), "Hz"),
+        ("forced / predicted wobble (b = steady_b(theta, phi')), median", forced.get("ratio_wobble_pred_median"), ""),
+        ("forced / predicted wobble at b = 0, median", forced.get("ratio_wobble_pred_b0_median"), ""),
+        ("natural frequency, whole run", _pm(natural.get("hz"), natural.get("hz_err")), "Hz"),
+        ("natural, theta' slipping: measured", _pm(natural.get("slip_hz"), natural.get("slip_hz_err")), "Hz"),
+        ("natural, theta' slipping: predicted (linearized, theta' free)", natural.get("slip_predicted_hz"), "Hz"),
+        ("natural, theta' stuck: measured", _pm(natural.get("stick_hz"), natural.get("stick_hz_err"))
+         or natural.get("stick_reason"), "Hz"),
+        ("natural, theta' stuck: predicted (linearized, theta held)", natural.get("stick_predicted_hz"), "Hz"),
+        ("share of time theta' sticks", natural.get("stick_fraction"), ""),
+        ("bending mode: rim held (m/3)", natural.get("rim_held_hz"), "Hz"),
+        ("bending mode: rolling, stiff limit (2m/15)", natural.get("rolling_hz"), "Hz"),
+        ("bending mode: floating free (m/12)", natural.get("free_hz"), "Hz"),
         ("lift-off", contact.get("liftoff_s"), "s"),
         ("smallest normal force", contact.get("min_normal_N"), "N"),
-        ("rise fit n", _pm(rise.get("n"), rise.get("n_err")), ""),
+        ("rise fit n (constant moments: 1)", _pm(rise.get("n"), rise.get("n_err")), ""),
         ("rise fit t0", _pm(rise.get("t0"), rise.get("t0_err")), "s"),
+        ("rise fit: t0 past the last frame", rise.get("t0_beyond_data_s"), "s"),
     ]
     for mu, onset in (contact.get("slip_onset_s") or {}).items():
         rows.append((f"slip onset, mu = {mu}", onset, "s"))
@@ -145,7 +163,45 @@ def _comparison(sections, comparisons):
     return table
 
 
-def index_page(sections, comparisons):
+def _number(value, unit):
+    if isinstance(value, list) and len(value) == 2 and all(isinstance(v, (int, float)) for v in value):
+        text = f"{_fmt(float(value[0]))} &ndash; {_fmt(float(value[1]))}"
+    elif isinstance(value, (list, dict)):
+        return f"{len(value)} entries (claims.json)"
+    else:
+        text = _fmt(float(value) if isinstance(value, int) and not isinstance(value, bool) else value)
+    plain = unit.split(" (")[0]
+    return text if plain in ("1", "name", "") or isinstance(value, str) else f"{text} {escape(unit)}"
+
+
+def _bold(text, bold):
+    return f"<b>{text}</b>" if bold else text
+
+
+def _claims(claims):
+    """The claims table (``reports/claims.json``) and the structural facts, as HTML."""
+    rows = []
+    for row in claims["claims"]:
+        verdict = row["verdict"]
+        numbers = "".join(f"<li>{_bold(escape(key), key in row['decisive'])}: "
+                          f"{_number(value, row['units'].get(key, ''))}</li>" for key, value in row["numbers"].items())
+        rows.append(f'<tr><td>{escape(row["id"])}</td><td>{escape(row["claim"])}<br>'
+                    f'<span class="why">{escape(row["why"])}</span></td><td>{escape(row["figure"])}</td>'
+                    f'<td class="verdict {VERDICT_CLASS[verdict]}">{escape(verdict or "no verdict")}</td>'
+                    f'<td><ul>{numbers}</ul></td><td>{escape(", ".join(row["scene"]) or "none")}</td></tr>')
+    rules = "; ".join(f"{escape(name)} = {_fmt(t['value'])}: {escape(t['rule'])}"
+                      for name, t in claims["thresholds"].items())
+    facts = "".join(f"<li>{escape(note)}</li>" for note in claims["structural_facts"]["notes"])
+    return ('<div id="claims"><h2>The paper&#x27;s claims</h2>'
+            f'<p class="note">{escape(claims["paper"])}: one row per claim, each verdict from the measured numbers '
+            f'by the same thresholds ({rules}). All numbers, with units, are in claims.json.</p>'
+            '<table class="claims"><tr><th>#</th><th>claim (and why the verdict)</th><th>figure</th>'
+            f'<th>verdict</th><th>numbers (in bold: those the verdict is decided on)</th><th>scene</th></tr>'
+            f'{"".join(rows)}</table>'
+            f'<h3>Structural facts</h3><ul class="note">{facts}</ul></div>')
+
+
+def index_page(sections, comparisons, *, claims=None):
     """The whole page as a string.
 
     Parameters
@@ -156,13 +212,18 @@ def index_page(sections, comparisons):
         (folder of the WAVs relative to the page).
     comparisons : list of dict
         Material comparisons (data/compare/*.json).
+    claims : dict, keyword-only, optional
+        The verdicts on the paper's claims (:func:`pipeline.report.claims.paper_claims`),
+        drawn first, before the scenes.
     """
     nav = "".join(f'<a href="#{escape(s["name"])}">{escape(s["name"])}</a>' for s in sections)
+    if claims is not None:
+        nav = '<a href="#claims">claims</a>' + nav
     return ("<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">"
             "<title>euler-disk report</title>"
             f"<style>{STYLE}</style></head><body><h1>euler-disk: the deformable Euler disk</h1>"
             "<p class=\"note\">Model: Villanueva &amp; Epstein, Phys. Rev. E 71, 066609 (2005). "
             "Every number below is measured by the pipeline on its own simulations.</p>"
             f"<nav>{nav}</nav><p id=\"load-status\" class=\"note\">loading&hellip;</p>"
-            f"<h2>All scenes</h2>{_comparison(sections, comparisons)}"
+            f"{_claims(claims) if claims is not None else ''}<h2>All scenes</h2>{_comparison(sections, comparisons)}"
             f"{''.join(_section(s) for s in sections)}{LOAD_CHECK}</body></html>\n")

@@ -1,18 +1,22 @@
-"""The index stage: ``reports/index.html``, a section per scene and the cross-scene tables,
-with the material comparisons of every pair of scenes that differ only in E, rho, nu."""
+"""The index stage: ``reports/index.html``, the verdicts on the paper's claims
+(``reports/claims.json``), a section per scene and the cross-scene tables, with the material
+comparisons of every pair of scenes that differ only in E, rho, nu."""
 import os
 from pathlib import Path
 
-from ..io import atomic_path, read_json
+import numpy as np
+
+from ..io import atomic_path, read_json, write_json
 from ..analysis.material import material_pairs
 from ..report import html
-from .common import AUDIO, SUMMARY, prepare_output_dir
+from ..report.claims import paper_claims
+from .common import AUDIO, SUMMARY, TRACKS, TRAJECTORY, prepare_output_dir
 from .compare import MATERIAL, run_compare
 from .report import planned_figures
 
 
 def run_index(scenes, *, data_dir="data", reports_dir="reports"):
-    """Write ``reports_dir/index.html`` and the material comparisons of the scenes.
+    """Write ``reports_dir/index.html``, ``reports_dir/claims.json`` and the material comparisons.
 
     Parameters
     ----------
@@ -27,6 +31,11 @@ def run_index(scenes, *, data_dir="data", reports_dir="reports"):
         The page.
     comparisons : list of dict
         The material comparisons (also written to ``reports_dir/compare/<b>_vs_<a>.json``).
+
+    Notes
+    -----
+    ``claims.json`` is :func:`pipeline.report.claims.paper_claims` of the scenes' run records,
+    analyses, trajectories and tracks; the page draws it first.
     """
     data_dir, reports_dir = Path(data_dir), Path(reports_dir)
     prepare_output_dir(reports_dir)
@@ -48,7 +57,21 @@ def run_index(scenes, *, data_dir="data", reports_dir="reports"):
     named = [(s["name"], s["run"]["scene"]) for s in sections if s["analysis"] is not None]
     comparisons = [run_compare(data_dir / a, data_dir / b, reports_dir / "compare" / f"{b}_vs_{a}.json")
                    for a, b in material_pairs(named, material=MATERIAL)]
+    runs = {s["name"]: {"run": s["run"], "analysis": s["analysis"],
+                        "trajectory": _arrays(data_dir / s["name"] / TRAJECTORY),
+                        "tracks": _arrays(data_dir / s["name"] / TRACKS)} for s in sections}
+    claims = paper_claims(runs, comparisons=comparisons)
+    write_json(reports_dir / "claims.json", claims)
     page = reports_dir / "index.html"
     with atomic_path(page) as tmp:
-        tmp.write_text(html.index_page(sections, comparisons))
+        tmp.write_text(html.index_page(sections, comparisons, claims=claims))
     return page, comparisons
+
+
+def _arrays(path):
+    """The arrays of an ``.npz`` file, or None when it is missing or unreadable."""
+    try:
+        with np.load(path) as npz:
+            return {name: npz[name] for name in npz.files}
+    except (OSError, ValueError):
+        return None
