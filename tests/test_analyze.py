@@ -109,7 +109,7 @@ def test_ratios_are_binned_by_theta_in_degrees():
     ratio = np.array([0.8, 0.9, np.nan, 1.0, 2.0])
     rows = ratio_by_theta(theta, {"r": ratio})
     assert [row["theta_deg"] for row in rows] == [20.0, 19.0, 10.0]
-    assert [row["frames"] for row in rows] == [2, 2, 1]
+    assert [row["frames"] for row in rows] == [2, 1, 1]  # the NaN frame is not counted
     assert rows[0]["r"] == pytest.approx(0.85) and rows[1]["r"] == pytest.approx(1.0)
     assert rigid_nutation_ratio(np.radians(20.0)) / np.cos(np.radians(20.0)) == pytest.approx(0.8402, abs=1e-4)
 
@@ -139,7 +139,7 @@ def test_end_to_end_summary_has_every_field_with_units(paper_run):
     # The references against their closed forms (modal masses m/3, m/12, 2m/15).
     disk = make_scene(t_end=6.0).disk
     for key, mass in (("rim_held_hz", 1 / 3), ("free_hz", 1 / 12), ("rolling_hz", 2 / 15)):
-        assert natural[key] == pytest.approx(np.sqrt(disk.stiffness / (mass * disk.mass)) / (2 * np.pi), rel=3e-3)
+        assert natural[key] == pytest.approx(np.sqrt(disk.stiffness / (mass * disk.mass)) / (2 * np.pi), rel=1e-12)
     assert 0.02 < natural["stick_fraction"] < 0.2
     assert natural["stick_hz"] is None and "cycles" in natural["stick_reason"]
     assert natural["slip_hz"] == pytest.approx(natural["slip_predicted_hz"], abs=3 * natural["slip_hz_err"])
@@ -162,6 +162,7 @@ def test_end_to_end_summary_has_every_field_with_units(paper_run):
         assert on_disk["forced"]["correlation_psidot"] > 0.99
         assert 0.9 < on_disk["forced"]["ratio_wobble_pred_median"] < 1.1
         assert abs(natural["hz"] - natural["predicted_hz"]) <= 2 * natural["hz_err"] < 6.0
+        assert natural["slip_hz_err"] < 1.5
         assert np.all(np.isfinite(npz["f_wobble_pred"]))
 
 
@@ -210,3 +211,36 @@ def test_a_run_too_short_for_any_track_still_gives_the_contact_diagnostics():
     result = measure(simulate(scene, fs=500.0).signals, scene, 500.0)
     assert {"forced", "natural", "rise_fit"} <= set(result.summary["skipped"])
     assert result.summary["contact"]["min_normal_N"] > 0
+
+
+def test_each_phase_is_measured_around_its_own_prediction_when_the_other_dominates():
+    # theta' sticks 1.0 s of every 1.4 s: the whole-run tracker sits at the stick's 50 Hz, and the
+    # slip phase is still found at its 80 Hz.
+    s, stuck = stick_slip_signal(stick_s=1.0, slip_s=0.4, duration=8.4)
+    stick = stick_mask(s["thetadot"], sign_law="smooth", width=1e-7, d1=30.0)
+    out = natural_summary(s, FS, natural_track(s, FS, (40.0, 120.0)), stick=stick,
+                          references={"rim_held_hz": 50.0, "free_hz": 100.0, "rolling_hz": 80.0},
+                          predicted={"slip": 80.0, "stick": 50.0})
+    assert out["hz"] == pytest.approx(50.0, abs=0.5)
+    assert out["slip_hz"] == pytest.approx(80.0, abs=0.5) and out["slip_hz_err"] < 1.0
+    assert out["stick_hz"] == pytest.approx(50.0, abs=0.3) and out["stick_hz_err"] < 0.5
+
+
+def test_a_phase_whose_band_is_not_sampled_says_so_instead_of_failing():
+    s, _ = stick_slip_signal(stick_s=0.3)
+    stick = stick_mask(s["thetadot"], sign_law="smooth", width=1e-7, d1=30.0)
+    out = natural_summary(s, FS, natural_track(s, FS, (40.0, 120.0)), stick=stick,
+                          references={"rim_held_hz": 50.0, "free_hz": 100.0, "rolling_hz": 80.0},
+                          predicted={"slip": 850.0, "stick": 50.0})
+    assert out["slip_hz"] is None and "sample rate" in out["slip_reason"]
+    assert out["stick_hz"] == pytest.approx(50.0, abs=0.3)
+
+
+def test_the_exact_friction_law_sticks_where_theta_dot_is_zero():
+    from pipeline import simulate
+    scene = make_scene(t_end=3.0, friction={"sign": "exact"})
+    s = simulate(scene, fs=1000.0).signals
+    natural = measure(s, scene, 1000.0, analyses=("natural",)).summary["natural"]
+    assert natural["stick_fraction"] == pytest.approx(np.mean(s["thetadot"] == 0.0))
+    assert 0.02 < natural["stick_fraction"] < 0.3
+    assert natural["slip_hz"] == pytest.approx(natural["slip_predicted_hz"], abs=3 * natural["slip_hz_err"])

@@ -70,6 +70,22 @@ def test_missing_fields_give_null_verdicts_with_reasons():
     assert "no pseudosteady-start scene" in row(nothing, "1")["why"]
 
 
+def test_liftoff_verdict_needs_the_late_normal_force_not_only_the_contact_block():
+    analysis = {"contact": {"liftoff_s": None}, "stop_reason": "theta_min"}
+    r = row(C.paper_claims({"pseudosteady": entry(analysis=analysis)}), "11")
+    assert r["verdict"] is None and "min_normal_late_over_mg" in r["missing"]
+    t = np.linspace(0.0, 4.0, 400)
+    trajectory = {"t": t, "Fz": 605.0 + 10 * np.sin(9 * t), "theta": np.radians(20.0 - 4.5 * t)}
+    r = row(C.paper_claims({"pseudosteady": entry(analysis=analysis, trajectory=trajectory)}), "11")
+    assert r["verdict"] == C.FAILS
+    assert r["numbers"]["min_normal_late_over_mg"] == pytest.approx(595.0 / (7860 * 0.01 * np.pi * 0.25 * 9.81),
+                                                                    rel=1e-3)
+    trajectory["Fz"] = 605.0 - 160.0 * t
+    lifted = {"contact": {"liftoff_s": 3.78}, "stop_reason": "liftoff"}
+    assert row(C.paper_claims({"pseudosteady": entry(analysis=lifted, trajectory=trajectory)}), "11")["verdict"] \
+        == C.HOLDS
+
+
 def test_scenes_are_found_by_what_they_are_not_by_name():
     runs = {"mild": entry({"disk.E": 96.5e9, "t_end": 8.0}), "steel": entry(),
             "damper": entry({"disk.E": 50e9, "dissipation.beta": 200.0}),  # not a material twin

@@ -1,4 +1,4 @@
-"""Forced and natural frequencies of the disk's vibration, measured and predicted.
+"""The forced frequency of the disk's vibration: its track, its ratios and their binning by theta.
 
 Forced frequency
     The slow vibration of w1 about its drifting static sag (and of Fz and |F_t|) is
@@ -9,19 +9,15 @@ Forced frequency
     psi'; it only keeps the bending mode and the sag out. An 8-cycle window centred on the
     start cannot lie inside the signal before 4 cycles (about 3 wobble periods), so the
     frames before the first 8-cycle frame come from windows of ``START_CYCLES`` cycles:
-    the track starts within the first two wobble periods, with the wider error bars of the
-    shorter window (its resolution is half as fine).
-Natural frequency
-    See :mod:`pipeline.analysis.natural`.
-Predictions
-    At each frame the mean theta and phi' over the frame's window define the
-    instantaneous pseudosteady motion; :func:`pipeline.physics.linearize.wobble_frequency_track`
-    gives its undamped wobble and bending frequencies.
+    the track starts within the first two wobble periods where the wobble rings from the
+    start, with the wider error bars of the shorter window (its resolution is half as fine).
+
+The natural frequency is measured in :mod:`pipeline.analysis.natural`; the predictions of
+both come from :mod:`pipeline.physics.linearize` (called by :mod:`.measure`).
 """
 import numpy as np
 
 from .. import spectral
-from ..physics import linearize
 
 FORCED_CYCLES = 8
 START_CYCLES = 4
@@ -77,7 +73,7 @@ def forced_track(x, fs, guess):
         start = spectral.track_adaptive(x[:head], fs, cycles=START_CYCLES, hop_s=main.hop_s / 8, **options)
     except ValueError:  # nothing shorter fits
         return main
-    early = np.flatnonzero(start.t < main.t[0])[::4]
+    early = np.flatnonzero(start.t < main.t[0] - 0.5 * main.hop_s)[::4]
     return spectral.Track(
         **{name: np.concatenate([getattr(start, name)[early], getattr(main, name)])
            for name in ("t", "hz", "hz_err", "amplitude", "window_s", "snr")},
@@ -145,14 +141,16 @@ def ratio_by_theta(theta, ratios, *, bin_deg=1.0):
     Returns
     -------
     list of dict
-        One per bin holding a frame, by falling theta: ``theta_deg`` (the bin centre), the
-        median of each ratio (None where it has no finite frame) and ``frames``.
+        One per bin in which a ratio is finite, by falling theta: ``theta_deg`` (the bin
+        centre; a bin spans [centre - bin/2, centre + bin/2)), the median of each ratio (None
+        where it has no finite frame) and ``frames`` (the frames with a finite ratio).
     """
     degrees = np.degrees(np.asarray(theta, dtype=float))
-    index = np.round(degrees / bin_deg)
+    index = np.floor(degrees / bin_deg + 0.5)
+    measured = np.any([np.isfinite(ratio) for ratio in ratios.values()], axis=0) & np.isfinite(index)
     rows = []
-    for k in np.unique(index[np.isfinite(index)])[::-1]:
-        inside = index == k
+    for k in np.unique(index[measured])[::-1]:
+        inside = measured & (index == k)
         row = {"theta_deg": float(k * bin_deg)}
         for name, ratio in ratios.items():
             values = ratio[inside & np.isfinite(ratio)]

@@ -13,7 +13,7 @@ from .contact import contact_diagnostics, friction_ratio
 from .frequencies import (
     FORCED_BAND, FORCED_CYCLES, START_CYCLES, forced_tracks, on_grid, ratio_by_theta, summary_of_track, window_mean,
 )
-from .natural import SEARCH_BAND, natural_summary, natural_track, stick_mask
+from .natural import BANDPASS_REL, NATURAL_REFINE, SEARCH_BAND, natural_summary, natural_track, stick_mask
 from .rise import fit_rise
 
 #: The analyses a scene can ask for (``analysis: [...]``); all by default.
@@ -103,8 +103,9 @@ def measure(s, scene, fs, *, analyses=ANALYSES):
                                                                              tracks["phidot_mean"], p, b=0.0)
         if natural:
             tracks["f_natural_pred"] = bending
-            _, tracks["f_natural_stick_pred"] = linearize.wobble_frequency_track(
-                tracks["theta_mean"], tracks["phidot_mean"], p, hold_theta=True)
+            if scene.dissipation.d[0] > 0.0:  # without d1 theta' never sticks
+                _, tracks["f_natural_stick_pred"] = linearize.wobble_frequency_track(
+                    tracks["theta_mean"], tracks["phidot_mean"], p, hold_theta=True)
 
     if "forced" in analyses:
         f = tracks["f_forced"]
@@ -125,14 +126,15 @@ def measure(s, scene, fs, *, analyses=ANALYSES):
             "method": (f"Gaussian-window peak track of {source} (and of Fz, |F_t|) following |psi'|/2pi: "
                        f"{FORCED_CYCLES} cycles per window ({START_CYCLES} before the first such frame), search "
                        f"band {1 - FORCED_BAND:g}-{1 + FORCED_BAND:g} x |psi'|/2pi, log-parabolic peak "
-                       f"interpolation; predicted: undamped wobble of the steady motion at each frame's theta and "
-                       f"phi', with b = steady_b(theta, phi') (b = 0 for ..._b0)"),
+                       f"interpolation; predicted: undamped wobble of the steady motion at each frame's theta, "
+                       f"with b = steady_b(theta, phi') at the frame's phi' (b = 0 for ..._b0)"),
         }
         summary["forced"] = forced
     if natural:
         stick = stick_mask(s["thetadot"], sign_law=scene.friction.sign, width=scene.friction.width,
                            d1=scene.dissipation.d[0])
-        predicted = {"slip": _median(tracks["f_natural_pred"]), "stick": _median(tracks["f_natural_stick_pred"])}
+        predicted = {"slip": _median(tracks["f_natural_pred"]),
+                     "stick": _median(tracks["f_natural_stick_pred"]) if "f_natural_stick_pred" in tracks else None}
         tracker = summary_of_track(tracks["f_natural"], tracks["f_natural_err"])
         summary["natural"] = {
             **natural_summary(s, fs, track, stick=stick, references=references, predicted=predicted),
@@ -142,8 +144,9 @@ def measure(s, scene, fs, *, analyses=ANALYSES):
             "amplitude_m": _median(tracks["amplitude_natural"]),
             "method": (f"median of four estimators on w1 (Gaussian-window peak track in {band[0]:.4g}-{band[1]:.4g} "
                        f"Hz, {SEARCH_BAND[0]:g} x the lowest and {SEARCH_BAND[1]:g} x the highest reference, then "
-                       f"+-10 %; Hilbert instantaneous frequency and mean phase advance of the band-passed w1; FFT "
-                       f"peaks), error: the tracker's per-frame error and half the estimators' range in quadrature; "
+                       f"+-{100 * NATURAL_REFINE:g} %; Hilbert instantaneous frequency and mean phase advance of w1 "
+                       f"band-passed to +-{100 * BANDPASS_REL:g} %; FFT peaks), each phase around its prediction; "
+                       f"error: the tracker's per-frame error and half the estimators' range in quadrature; "
                        f"predicted: bending mode of the linearized steady motion with theta' free (slip) and with "
                        f"theta held (stick)"),
         }

@@ -8,11 +8,12 @@ Phases
     (tanh(10) = 1 - 4e-9: the moment is not saturated), or theta' = 0 under the exact law.
 Estimators
     No single method is the measurement; the spread between honest ones is part of the
-    uncertainty. Each phase is measured by
+    uncertainty. Each phase is measured around its own predicted frequency (the whole run
+    around the median of :func:`natural_track`) by
 
-    * ``tracker``: the Gaussian-window peak track of w1 (:func:`natural_track`), median of
-      the frames whose window core (+-2 sigma_t) lies in the phase for ``PHASE_PURITY`` of
-      its time;
+    * ``tracker``: a Gaussian-window peak track of w1 within ``NATURAL_REFINE`` of that
+      frequency, median of the frames whose window core (+-2 sigma_t) lies in the phase for
+      ``PHASE_PURITY`` of its time;
     * ``instantaneous``: the instantaneous frequency of w1 band-passed around the mode
       (zero-phase Butterworth, +-``BANDPASS_REL``; Hilbert phase), median over the phase's
       samples with amplitude above ``AMPLITUDE_GATE`` x its median;
@@ -22,11 +23,12 @@ Estimators
       interpolation) of ``FFT_WINDOW_S`` windows (the whole run if shorter), or of each span
       of a phase, median.
 
-    A phase is measured from its spans of at least ``MIN_CYCLES`` cycles of its predicted
-    frequency, less one period at each end (the band-pass filter's memory); a phase
-    without such a span gets ``null`` and a reason. Each estimate is the median of the
-    estimators; its 1-sigma error is the tracker's median per-frame error and half the
-    estimators' range in quadrature.
+    A phase is measured on its spans that hold ``MIN_CYCLES`` cycles of its frequency after
+    one cycle is cut from each end (the band-pass filter's memory). Each estimate is the
+    median of the estimators; its 1-sigma error is the tracker's median per-frame error and
+    half the estimators' range in quadrature. A phase without such a span, or measured by
+    fewer than two estimators (one method alone cannot bound its error), gets ``null`` and a
+    reason.
 """
 import math
 
@@ -169,9 +171,12 @@ def _fft_peak(x, fs, lo_hz, hi_hz):
 
 
 def _combine(values, frame_err):
-    """Median of the estimators and its error: ``frame_err`` and half their range in quadrature."""
-    finite = [v for v in values.values() if v is not None and math.isfinite(v)]
-    if not finite:
+    """Median of the estimators and its error: ``frame_err`` and half their range in quadrature.
+
+    ``(None, None)`` with fewer than two estimators: one method alone cannot bound its error.
+    """
+    finite = [v for v in values.values() if v is not None]
+    if len(finite) < 2:
         return None, None
     half_range = 0.5 * (max(finite) - min(finite))
     return float(np.median(finite)), float(math.hypot(frame_err if frame_err is not None else 0.0, half_range))
@@ -181,7 +186,13 @@ def _clean(values):
     return {k: (float(v) if v is not None and math.isfinite(v) else None) for k, v in values.items()}
 
 
-def phase_estimates(s, fs, track, in_phase, centre_hz, *, whole_run=False):
+def _phase_track(w1, fs, centre_hz):
+    """The tracker of :func:`natural_track`'s second pass, centred on ``centre_hz``."""
+    return spectral.track_frequency(w1, fs, fmin=centre_hz * (1 - NATURAL_REFINE),
+                                    fmax=min(centre_hz * (1 + NATURAL_REFINE), 0.45 * fs))
+
+
+def phase_estimates(s, fs, in_phase, centre_hz, *, track=None, whole_run=False):
     """The estimators of :data:`ESTIMATORS` over the samples ``in_phase``, Hz.
 
     Parameters
@@ -190,12 +201,14 @@ def phase_estimates(s, fs, track, in_phase, centre_hz, *, whole_run=False):
         Trajectory signals (``t``, ``w1``).
     fs : float
         Sample rate, Hz.
-    track : pipeline.spectral.Track
-        The bending-mode track (:func:`natural_track`).
     in_phase : ndarray of bool, shape (n,)
         The phase's samples.
     centre_hz : float
-        Where the phase's mode is looked for (band-pass centre, span lengths), Hz.
+        Where the phase's mode is looked for (band-pass centre, tracker band, span
+        lengths), Hz.
+    track : pipeline.spectral.Track, keyword-only
+        The bending-mode track to take the tracker's frames from (default: one tracked
+        within ``NATURAL_REFINE`` of ``centre_hz``).
     whole_run : bool, keyword-only
         Measure over the whole run: the FFT takes ``FFT_WINDOW_S`` windows instead of the
         phase's spans.
@@ -208,38 +221,55 @@ def phase_estimates(s, fs, track, in_phase, centre_hz, *, whole_run=False):
         Median per-frame 1-sigma of the tracker frames used, Hz.
     used_s : float
         Duration of the spans measured, s.
+    reason : str or None
+        Why nothing could be measured (None when something was).
     """
+    nothing = {name: None for name in ESTIMATORS}
     t, w1 = s["t"], s["w1"]
-    period = int(math.ceil(fs / centre_hz))
-    shortest = int(math.ceil(MIN_CYCLES * fs / centre_hz))
-    guard = period
-    usable = [(a + guard, b - guard) for a, b in spans(in_phase) if b - a - 2 * guard >= shortest]
+    lo, hi = centre_hz * (1 - BANDPASS_REL), centre_hz * (1 + BANDPASS_REL)
+    if hi > 0.45 * fs:
+        return nothing, None, 0.0, (f"its band {lo:.4g}-{hi:.4g} Hz reaches above 0.45 x the sample rate "
+                                    f"({fs:g} Hz); simulate with a higher --fs")
+    period = int(math.ceil(fs / centre_hz))     # also the span cut from each end (the filter's memory)
+    shortest = int(math.ceil(MIN_CYCLES * fs / centre_hz)) + 2 * period
+    runs = spans(in_phase)
+    usable = [(a + period, b - period) for a, b in runs if b - a >= shortest]
     if not usable:
-        return {name: None for name in ESTIMATORS}, None, 0.0
+        if not runs:
+            return nothing, None, 0.0, "it never occurs in this run"
+        longest = max(b - a for a, b in runs) / fs
+        return nothing, None, 0.0, (f"its longest span lasts {1e3 * longest:.3g} ms = {longest * centre_hz:.2g} "
+                                    f"cycles of {centre_hz:.4g} Hz; a span needs {MIN_CYCLES + 2:g} (one cycle is "
+                                    f"cut from each end)")
     use = np.zeros(t.size, dtype=bool)
     for a, b in usable:
         use[a:b] = True
     instantaneous, phase = instantaneous_frequency(t, w1, fs, centre_hz, use)
-    lo, hi = centre_hz * (1 - BANDPASS_REL), centre_hz * (1 + BANDPASS_REL)
     if whole_run:
         n = min(int(FFT_WINDOW_S * fs), t.size)
         peaks = [_fft_peak(w1[i:i + n], fs, lo, hi) for i in range(0, t.size - n + 1, n // 2)]
     else:
         peaks = [_fft_peak(w1[a:b], fs, lo, hi) for a, b in usable]
     advance = sum(phase[b - 1] - phase[a] for a, b in usable) / sum((b - 1 - a) / fs for a, b in usable)
-
-    values = {"tracker": None, "instantaneous": float(np.nanmedian(instantaneous)) if use.any() else None,
-              "phase_advance": float(advance / (2 * np.pi)),
-              "fft": float(np.nanmedian(peaks)) if np.isfinite(peaks).any() else None}
+    values = {"tracker": None, "instantaneous": np.nanmedian(instantaneous) if np.isfinite(instantaneous).any()
+              else None, "phase_advance": advance / (2 * np.pi),
+              "fft": np.nanmedian(peaks) if np.isfinite(peaks).any() else None}
     frame_err = None
-    good = np.isfinite(track.hz)
-    if good.any():
+    try:
+        track = track if track is not None else _phase_track(w1, fs, centre_hz)
+    except ValueError:  # the signal is shorter than one window
+        track = None
+    if track is not None and np.isfinite(track.hz).any():
         core = window_mean(t, use.astype(float), track.t, 0.2 * track.window_s)
-        frames = good & (core >= PHASE_PURITY)
+        frames = np.isfinite(track.hz) & (core >= PHASE_PURITY)
         if frames.any():
             values["tracker"] = float(np.median(track.hz[frames]))
             frame_err = float(np.median(track.hz_err[frames]))
-    return _clean(values), frame_err, sum(b - a for a, b in usable) / fs
+    values = _clean(values)
+    measured = [name for name, v in values.items() if v is not None]
+    reason = None if len(measured) >= 2 else (f"only {measured or 'no estimator'} measured it; a value needs two "
+                                              f"estimators")
+    return values, frame_err, sum(b - a for a, b in usable) / fs, reason
 
 
 def natural_summary(s, fs, track, *, stick, references, predicted):
@@ -252,47 +282,45 @@ def natural_summary(s, fs, track, *, stick, references, predicted):
     fs : float
         Sample rate, Hz.
     track : pipeline.spectral.Track
-        The bending-mode track of w1.
+        The bending-mode track of w1 (:func:`natural_track`): the whole run is measured
+        around its median.
     stick : ndarray of bool, shape (n,)
         Samples at which theta' sticks (:func:`stick_mask`).
     references : dict
         ``rim_held_hz``, ``free_hz``, ``rolling_hz`` of the disk, Hz.
     predicted : dict
         ``slip`` and ``stick``: the linearized bending frequencies with theta' free and
-        with theta held, medians over the run, Hz (None where undefined).
+        with theta held, medians over the run, Hz (None where undefined); each phase is
+        measured around its own (slip: the rolling reference without one).
 
     Returns
     -------
     dict
         ``hz``, ``hz_err`` and ``estimators`` over the whole run; ``slip_hz``,
-        ``slip_hz_err``, ``slip_estimators``, ``slip_predicted_hz``, and the same for
-        ``stick_`` (``stick_hz`` None with ``stick_reason`` when no stick lasts
-        ``MIN_CYCLES`` cycles); ``stick_fraction``; the references.
+        ``slip_hz_err``, ``slip_estimators``, ``slip_predicted_hz``, ``slip_measured_s``
+        and the same for ``stick_`` (a value None with ``..._reason`` when the phase could
+        not be measured); ``stick_fraction``; the references.
     """
     good = np.isfinite(track.hz)
     centre = float(np.median(track.hz[good])) if good.any() else references["rolling_hz"]
     everything = np.ones(s["t"].size, dtype=bool)
-    overall, overall_err, _ = phase_estimates(s, fs, track, everything, centre, whole_run=True)
+    overall, overall_err, _, reason = phase_estimates(s, fs, everything, centre, track=track, whole_run=True)
     hz, hz_err = _combine(overall, overall_err)
     out = {"hz": hz, "hz_err": hz_err, "estimators": overall, "stick_fraction": float(np.mean(stick))}
-    for name, mask, centre_hz in (("slip", ~stick, centre), ("stick", stick, predicted["stick"])):
+    if hz is None:
+        out["reason"] = f"the whole run: {reason}"
+    looks = (("slip", ~stick, predicted["slip"] or references["rolling_hz"]), ("stick", stick, predicted["stick"]))
+    for name, mask, centre_hz in looks:
         out[f"{name}_predicted_hz"] = predicted[name]
-        values, err, used_s = ({name_: None for name_ in ESTIMATORS}, None, 0.0) if centre_hz is None else (
-            phase_estimates(s, fs, track, mask, centre_hz))
+        if not mask.any():
+            values, err, used_s, reason = {e: None for e in ESTIMATORS}, None, 0.0, "it never occurs in this run"
+        elif centre_hz is None:
+            values, err, used_s, reason = {e: None for e in ESTIMATORS}, None, 0.0, "nothing predicts where to look"
+        else:
+            values, err, used_s, reason = phase_estimates(s, fs, mask, centre_hz)
         out[f"{name}_hz"], out[f"{name}_hz_err"] = _combine(values, err)
         out[f"{name}_estimators"] = values
         out[f"{name}_measured_s"] = used_s
         if out[f"{name}_hz"] is None:
-            out[f"{name}_reason"] = _too_short(mask, fs, centre_hz, name)
+            out[f"{name}_reason"] = f"theta' {'slipping' if name == 'slip' else 'stuck'}: {reason}"
     return {**out, **references}
-
-
-def _too_short(mask, fs, centre_hz, name):
-    if centre_hz is None:
-        return f"no {name} prediction to look near"
-    runs = spans(mask)
-    if not runs:
-        return f"theta' never {'sticks' if name == 'stick' else 'slips'} in this run"
-    longest = max(b - a for a, b in runs) / fs
-    return (f"the longest {name} phase lasts {1e3 * longest:.3g} ms = {longest * centre_hz:.2g} cycles of its "
-            f"mode ({centre_hz:.4g} Hz); a phase needs {MIN_CYCLES:g} to be measured")

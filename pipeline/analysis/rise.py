@@ -10,7 +10,7 @@ theta' ~ -theta^(1/2), theta ~ (t0 - t)^2 and f ~ theta^(-1/2) ~ (t0 - t)^(-1)
 The fit is a weighted least-squares fit of log f = log A - n log(t0 - t)
 (scipy.optimize.curve_fit), with t0 bounded after the last sample. The covariance gives
 only the statistical part of the uncertainty; the choice of the fitted span moves n and t0
-by far more (on the paper's scene n spans 0.97-1.06 over spans of 2-10 s). The fit is
+by far more (on the paper's scene n spans 0.96-1.04 over spans of 2-10 s). The fit is
 therefore repeated over the last ``RISE_WINDOWS_S`` seconds of the track, and the
 reported ``n_err``, ``t0_err`` are the covariance's 1-sigma and half the range over
 those spans, in quadrature.

@@ -19,8 +19,9 @@ are rigid-body motions and are left out. Every ``I_n`` is evaluated exponentiall
 (``scipy.special.ive``), so nothing overflows for large ``lam``.
 
 Naming follows Leissa: the first elastic root of n = 0 and of n = 1 has one nodal circle
-(s = 1), the first root of n >= 2 has none (s = 0). The model's ``w1`` is axisymmetric,
-so its mode is (n, s) = (0, 1).
+(s = 1), the first root of n >= 2 has none (s = 0). The model's ``w1`` is axisymmetric but
+vanishes on the rim, so it is no free-plate mode; the free plate's lowest axisymmetric mode,
+(n, s) = (0, 1), is the one that stands for it in the renders.
 
 Values for nu = 0.3 (this module, 5 digits): (2,0) 5.3583, (0,1) 9.0031, (3,0) 12.439,
 (1,1) 20.475, (4,0) 21.835, (5,0) 33.495, (2,1) 35.260, (0,2) 38.443; the test compares
@@ -31,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, special
 
-#: The model's bending mode w1 in (nodal diameters, nodal circles).
+#: The free-plate mode that stands for the model's w1 (nodal diameters, nodal circles).
 W1_MODE = (0, 1)
 
 

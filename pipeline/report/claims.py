@@ -27,6 +27,7 @@ import warnings
 import numpy as np
 from scipy import stats
 
+from ..analysis.frequencies import rigid_nutation_ratio
 from ..analysis.material import compare_material, material_pairs
 from ..physics.kinematics import contact_path
 
@@ -425,10 +426,11 @@ def _claim_two_frequencies(ctx):
     row.put("forced_frames", forced.get("frames"))
     row.put("forced_hz_max", f_max, "Hz")
     row.put("natural_frames", natural.get("frames"))
-    hz = row.put("natural_hz", natural.get("hz"), "Hz")
+    row.put("natural_hz", natural.get("hz"), "Hz", optional=True)
     row.put("natural_hz_err", natural.get("hz_err"), "Hz", optional=True)
-    predicted = row.put("natural_predicted_hz", natural.get("predicted_hz"), "Hz")
-    for key in ("rolling_hz", "rim_held_hz", "free_hz", "slip_hz", "stick_hz"):
+    hz = row.put("natural_slip_hz", natural.get("slip_hz"), "Hz")
+    predicted = row.put("natural_slip_predicted_hz", natural.get("slip_predicted_hz"), "Hz")
+    for key in ("rolling_hz", "rim_held_hz", "free_hz", "stick_hz"):
         row.put(f"natural_{key}", natural.get(key), "Hz", optional=True)
     separation = row.put("natural_over_forced_max", _ratio(hz, f_max))
     match = row.put("natural_over_predicted", _ratio(hz, predicted))
@@ -442,9 +444,9 @@ def _claim_two_frequencies(ctx):
         verdict = FAILS
     else:
         verdict = HOLDS if abs(match - 1.0) <= VALUE_TOL else SHAPE_ONLY
-    return row.done(verdict, f"The forced line rises to {_g(f_max)} Hz; the natural line sits at {_g(hz, 4)} Hz, "
-                             f"{_g(separation)} times higher and {_g(match, 4)} of the model's linearized "
-                             f"bending mode ({_g(predicted, 4)} Hz).")
+    return row.done(verdict, f"The forced line rises to {_g(f_max)} Hz; the natural line, while theta' slips, sits "
+                             f"at {_g(hz, 4)} Hz, {_g(separation)} times higher and {_g(match, 4)} of the model's "
+                             f"linearized bending mode ({_g(predicted, 4)} Hz).")
 
 
 def _claim_rise(ctx):
@@ -517,7 +519,7 @@ def _nutation_ratio(tracks):
     """Median of the forced frequency over the rigid nutation sqrt((3 + sin^2 theta)/5) |phi'|/2pi."""
     if tracks is None or not {"f_forced", "theta_mean", "phidot_hz"} <= set(tracks):
         return None
-    nutation = np.sqrt((3.0 + np.sin(np.asarray(tracks["theta_mean"])) ** 2) / 5.0) * np.asarray(tracks["phidot_hz"])
+    nutation = rigid_nutation_ratio(np.asarray(tracks["theta_mean"])) * np.asarray(tracks["phidot_hz"])
     with np.errstate(divide="ignore", invalid="ignore"):
         return _median(np.asarray(tracks["f_forced"]) / nutation)
 
@@ -830,7 +832,8 @@ def _claim_liftoff(ctx):
     else:
         row.numbers["liftoff_s"], row.units["liftoff_s"] = contact.get("liftoff_s"), "s (null: never)"
         row.numbers["stop_reason"], row.units["stop_reason"] = analysis.get("stop_reason"), "name"
-    lacking = row.lacking(["liftoff_s"], ctx.need("reference", "needs the reference's contact analysis"))
+    lacking = row.lacking(["liftoff_s", "min_normal_late_over_mg"],
+                          ctx.need("reference", "needs the reference's contact analysis and trajectory"))
     if lacking:
         return lacking
     lost = contact.get("liftoff_s") is not None or analysis.get("stop_reason") == "liftoff"
@@ -861,7 +864,7 @@ def _structural_facts(ctx):
     if c_scene is not None and c_scene["initial"]["kind"] == "pseudosteady":
         th = math.radians(c_scene["initial"]["theta_deg"])
         b, radius = c_scene["initial"].get("b", 0.0), c_scene["disk"]["R"]
-        put("nutation_over_psidot_at_start", math.sqrt((3 + math.sin(th) ** 2) / 5) / abs(b / radius + math.cos(th)))
+        put("nutation_over_psidot_at_start", float(rigid_nutation_ratio(th)) / abs(b / radius + math.cos(th)))
     if "conservative_forced_over_psidot" in numbers and "nutation_over_psidot_at_start" in numbers:
         sentence += (f", which is {numbers['nutation_over_psidot_at_start']:.4f} |psi'| at the conservative start "
                      f"(measured: {numbers['conservative_forced_over_psidot']:.4f})")

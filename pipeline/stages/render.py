@@ -9,7 +9,8 @@ and ``DIR/analysis.npz`` and writes, as the scene's ``audio:`` settings ask:
     time = simulated time, factor 1). Mode placement: the axisymmetric (0,1) mode, the
     free-plate mode the model's ``w1`` stands for (w1's paraboloid vanishes on the rim, so it
     is not itself a free-plate mode: ``docs/model.md``), sits at the measured bending
-    frequency ``analysis.json natural.hz``; every other mode at that frequency times its
+    frequency of the rolling disk, ``analysis.json natural.slip_hz`` (``natural.hz`` without it);
+    every other mode at that frequency times its
     eigenvalue ratio ``lam^2 / lam_01^2``. (The Kirchhoff plate formula for all of them is
     recorded too, as ``plate_hz``: 85.9 Hz for (0,1) on the paper's disk, against the measured
     ~84 Hz of the rolling w1. Without a measured value the plate formula is used.) The
@@ -238,10 +239,10 @@ def plate_modes(disk, natural_hz, count):
     w1 = next(m for m in found if (m.n, m.s) == W1_MODE)
     plate_w1 = w1.lam2 * scale
     if natural_hz is not None and math.isfinite(natural_hz) and natural_hz > 0:
-        factor, rule = natural_hz / plate_w1, ("measured: (0,1) at analysis natural.hz, the others at "
-                                               "natural.hz x lambda^2 / lambda_01^2")
+        factor, rule = natural_hz / plate_w1, ("measured: (0,1) at the measured bending frequency of the rolling "
+                                               "disk, the others at it x lambda^2 / lambda_01^2")
     else:
-        factor, rule = 1.0, "plate formula lambda^2 / (2 pi R^2) sqrt(D / (rho c)) (no measured natural.hz)"
+        factor, rule = 1.0, "plate formula lambda^2 / (2 pi R^2) sqrt(D / (rho c)) (no measured bending frequency)"
     mass_unit = rho * h * R * R
     modes = [{"n": m.n, "s": m.s, "lambda2": m.lam2, "plate_hz": m.lam2 * scale, "hz": m.lam2 * scale * factor,
               "rim_shape": m.rim, "weight_per_kg": m.rim ** 2 / (m.mass_factor * mass_unit)} for m in found]
@@ -344,7 +345,8 @@ def run_render(run_dir, *, scene=None, progress=None):
     sim_duration = n_sim / fs
     sr = settings.sample_rate
     forced = _forced_track(tracks)
-    natural_hz = (summary.get("natural") or {}).get("hz")
+    natural = summary.get("natural") or {}
+    natural_hz = natural.get("slip_hz") or natural.get("hz")  # where the rolling disk's w1 rings
 
     skipped, plans = {}, []
     for kind in settings.kinds:

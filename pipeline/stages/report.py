@@ -39,7 +39,7 @@ def planned_figures(run_dir):
             plan.append(("ratio.png", "forced frequency over |psi'|/2pi, |phi'|/2pi and the predicted wobble"))
             plan.append(("ratio_theta.png", "forced frequency over |psi'|/2pi and |phi'|/2pi against theta, with "
                                             "the rigid disk's nutation sqrt((3 + sin^2 theta)/5) drawn over them"))
-        if (summary.get("natural") or {}).get("hz") is not None:
+        if "stick_fraction" in (summary.get("natural") or {}):
             plan.append(("natural.png", "the bending mode's instantaneous frequency, stick phases shaded, with its "
                                         "predictions and the rim-held, rolling and free references"))
         if "contact" in summary:
@@ -114,8 +114,8 @@ def _draw(name, s, record, tracks, summary, run_dir):
         stick = stick_mask(s["thetadot"], sign_law=scene["friction"]["sign"], width=scene["friction"]["width"],
                            d1=scene["dissipation"]["d"][0])
         traces = []
-        for phase, where, centre in (("slipping", ~stick, natural["hz"]), ("stuck", stick,
-                                                                          natural["stick_predicted_hz"])):
+        for phase, where, centre in (("slipping", ~stick, natural["slip_predicted_hz"] or natural["rolling_hz"]),
+                                     ("stuck", stick, natural["stick_predicted_hz"])):
             if centre is not None and where.any():
                 hz, _ = instantaneous_frequency(t, s["w1"], fs, centre, where)
                 traces.append((f"{phase}: band-passed around {centre:.4g} Hz", hz))
