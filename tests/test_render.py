@@ -95,7 +95,7 @@ def test_closed_loop_the_sonified_pitch_follows_its_intended_track(steel, soft):
 
 def test_physical_modes_are_the_free_plate_modes_placed_at_the_measured_w1(steel):
     out, result, _ = steel
-    natural = json.loads((out / "analysis.json").read_text())["natural"]["hz"]
+    natural = json.loads((out / "analysis.json").read_text())["natural"]["slip_hz"]  # where the rolling w1 rings
     modes = result["plate"]["modes"]
     w1 = next(m for m in modes if (m["n"], m["s"]) == (0, 1))
     assert w1["hz"] == pytest.approx(natural, rel=1e-12)
