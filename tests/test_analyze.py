@@ -107,10 +107,11 @@ def test_nothing_sticks_without_d1():
 def test_ratios_are_binned_by_theta_in_degrees():
     theta = np.radians(np.array([20.2, 19.6, 19.4, 18.9, 10.0]))
     ratio = np.array([0.8, 0.9, np.nan, 1.0, 2.0])
-    rows = ratio_by_theta(theta, {"r": ratio})
+    rows = ratio_by_theta(theta, {"r": ratio}, errors={"r": np.full(5, 0.04)})
     assert [row["theta_deg"] for row in rows] == [20.0, 19.0, 10.0]
     assert [row["frames"] for row in rows] == [2, 1, 1]  # the NaN frame is not counted
     assert rows[0]["r"] == pytest.approx(0.85) and rows[1]["r"] == pytest.approx(1.0)
+    assert rows[0]["r_err"] == pytest.approx(np.hypot(0.04, 0.05)) and rows[1]["r_err"] == pytest.approx(0.04)
     assert rigid_nutation_ratio(np.radians(20.0)) / np.cos(np.radians(20.0)) == pytest.approx(0.8402, abs=1e-4)
 
 

@@ -126,8 +126,8 @@ def rigid_nutation_ratio(theta):
     return np.sqrt((3.0 + np.sin(theta) ** 2) / 5.0)
 
 
-def ratio_by_theta(theta, ratios, *, bin_deg=1.0):
-    """Median of each ratio track in bins of the inclination.
+def ratio_by_theta(theta, ratios, *, errors, bin_deg=1.0):
+    """Median of each ratio track in bins of the inclination, with its uncertainty.
 
     Parameters
     ----------
@@ -135,6 +135,8 @@ def ratio_by_theta(theta, ratios, *, bin_deg=1.0):
         Inclination at each frame, rad.
     ratios : dict of str to ndarray, shape (k,)
         Ratio tracks (dimensionless), NaN where undefined.
+    errors : dict of str to ndarray, shape (k,), keyword-only
+        Per-frame 1-sigma of each ratio (the same keys).
     bin_deg : float, keyword-only
         Bin width, degrees; bins are centred on multiples of it.
 
@@ -142,8 +144,10 @@ def ratio_by_theta(theta, ratios, *, bin_deg=1.0):
     -------
     list of dict
         One per bin in which a ratio is finite, by falling theta: ``theta_deg`` (the bin
-        centre; a bin spans [centre - bin/2, centre + bin/2)), the median of each ratio (None
-        where it has no finite frame) and ``frames`` (the frames with a finite ratio).
+        centre; a bin spans [centre - bin/2, centre + bin/2)), the median of each ratio and
+        ``<ratio>_err`` (the frames' median 1-sigma and half their range in the bin in
+        quadrature; None where it has no finite frame), and ``frames`` (the frames with a
+        finite ratio).
     """
     degrees = np.degrees(np.asarray(theta, dtype=float))
     index = np.floor(degrees / bin_deg + 0.5)
@@ -153,8 +157,11 @@ def ratio_by_theta(theta, ratios, *, bin_deg=1.0):
         inside = measured & (index == k)
         row = {"theta_deg": float(k * bin_deg)}
         for name, ratio in ratios.items():
-            values = ratio[inside & np.isfinite(ratio)]
+            use = inside & np.isfinite(ratio)
+            values, err = ratio[use], errors[name][use]
             row[name] = float(np.median(values)) if values.size else None
+            row[f"{name}_err"] = (float(np.hypot(np.nanmedian(err) if np.isfinite(err).any() else 0.0,
+                                                 0.5 * np.ptp(values))) if values.size else None)
         row["frames"] = int(np.count_nonzero(inside))
         rows.append(row)
     return rows

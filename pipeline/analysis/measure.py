@@ -109,14 +109,16 @@ def measure(s, scene, fs, *, analyses=ANALYSES):
 
     if "forced" in analyses:
         f = tracks["f_forced"]
-        ratios = {"ratio_psidot": tracks["ratio_psidot"], "ratio_phidot": f / tracks["phidot_hz"],
-                  "ratio_wobble_pred": f / tracks["f_wobble_pred"]}
+        against = {"ratio_psidot": tracks["psidot_hz"], "ratio_phidot": tracks["phidot_hz"],
+                   "ratio_wobble_pred": tracks["f_wobble_pred"]}
+        ratios = {name: f / reference for name, reference in against.items()}
+        ratio_errors = {name: tracks["f_forced_err"] / reference for name, reference in against.items()}
         forced = {
             **_ratios(f, tracks["psidot_hz"], "psidot"),
             **_ratios(f, tracks["phidot_hz"], "phidot"),
             **_ratios(f, tracks["f_wobble_pred"], "wobble_pred"),
             "ratio_wobble_pred_b0_median": ratio_statistics(f, tracks["f_wobble_pred_b0"])["median"],
-            "ratio_vs_theta": ratio_by_theta(tracks["theta_mean"], ratios),
+            "ratio_vs_theta": ratio_by_theta(tracks["theta_mean"], ratios, errors=ratio_errors),
             "from_Fz": _ratios(tracks["f_forced_Fz"], tracks["psidot_hz"], "psidot"),
             "from_Ft": _ratios(tracks["f_forced_Ft"], tracks["psidot_hz"], "psidot"),
             "frames": int(np.count_nonzero(np.isfinite(f))),
