@@ -179,6 +179,16 @@ def cmd_stress(args):
           f"{fuzz['crashes']} crashes, {fuzz['nonfinite']} non-finite -> {out / 'summary.json'}")
 
 
+def cmd_docs(args):
+    changed = stages.run_docs(".", check=args.check)
+    names = ", ".join(str(path) for path in changed)
+    if args.check and changed:
+        print(f"error: {names} disagree with reports/bench and reports/stress; run 'euler-disk docs'", file=sys.stderr)
+        return 1
+    print(f"docs: {'checked, up to date' if args.check else (f'wrote {names}' if changed else 'up to date')}")
+    return 0
+
+
 def cmd_sweep(args):
     from .sweep import run_sweep
 
@@ -260,7 +270,7 @@ def build_parser():
     sim.add_argument("scene", metavar="SCENE", help="a scene name in the params file, or a path to a scene YAML file")
     sim.add_argument("-o", "--output", metavar="DIR", help="output folder (default: data/<scene name>)")
     sim.add_argument("--fs", type=positive_hz, metavar="HZ",
-                     help="output sample rate in Hz (default: 25 samples per period of the bending mode)")
+                     help="output sample rate in Hz (default: 20 samples per period of the rolling bending mode)")
     sim.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
                      help="override a scene value, e.g. --set disk.E=96.5e9 (repeatable)")
     _params_option(sim)
@@ -313,11 +323,19 @@ def build_parser():
     stress = sub.add_parser("stress", help="stability study: friction law, tolerance, long runs, stiffness, fuzz",
                             description="Friction-law and tolerance convergence, a 100 s conservative run, the end "
                                         "of the paper's motions, stiffness across fidelity levels and a fuzz of "
-                                        "random scenes; writes OUT/summary.json, plots and OUT/index.html (~55 s).")
+                                        "random scenes; writes OUT/summary.json, plots and OUT/index.html (~1-2 min).")
     _study_options(stress, "reports/stress")
     stress.add_argument("--fuzz", type=int, default=200, metavar="N", help="random scenes (default 200)")
     stress.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the fuzz (default 0)")
     stress.set_defaults(func=cmd_stress)
+
+    docs = sub.add_parser("docs", help="write docs/benchmarks.md and the README's headline from reports/",
+                          description="Generate docs/benchmarks.md and the README's headline table from the "
+                                      "tracked study results (reports/bench/work_precision.json, "
+                                      "reports/stress/summary.json); run it from the project folder.")
+    docs.add_argument("--check", action="store_true",
+                      help="write nothing; exit 1 when the committed files disagree with the results")
+    docs.set_defaults(func=cmd_docs)
 
     sweep = sub.add_parser("sweep", help="a grid or random sweep of scenes, in parallel (local or Dask)",
                            description="Simulate and analyze every scene of SPEC (a YAML grid or random sweep "
@@ -347,11 +365,11 @@ def main(argv=None):
         warnings.simplefilter("always")
         warnings.showwarning = lambda message, *_, **__: print(f"warning: {message}", file=sys.stderr)
         try:
-            args.func(args)
+            code = args.func(args)
         except (SceneError, OutputError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
             print("error: interrupted; outputs of the unfinished stage were not written", file=sys.stderr)
             return 130
-    return 0
+    return code or 0
