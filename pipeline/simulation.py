@@ -126,12 +126,10 @@ def absolute_tolerance(scene, y0, rtol):
     the atol of theta''s knee coordinate u (the integrator's THETADOT slot) is at most
     ``KNEE_RESOLUTION`` x width: theta' to that fraction of the width w while it slips
     (du / dtheta' = 1), and c / w times finer where it sticks
-    (:mod:`pipeline.physics.coordinates`). Measured on the paper's pseudosteady scene (with the
-    generic Kane-form dynamics of the time), largest error of theta, phi', w1, Fz against rtol
-    1e-13: 7.1e-2, 2.3e-3, 1.3e-6, 1.2e-7, 1.4e-8 at rtol 1e-4, 1e-6, 1e-7, 1e-8, 1e-10 (with the
-    closed-form dynamics and today's step control: 7.1e-2, 7.7e-3, 7.9e-7, 1.1e-7, 5.7e-9); with
-    the cap at 1e-3 (w + c) instead (the knee's span in u) the integrator stepped across theta''s
-    fast passages through the knee at loose tolerances: 1.5e-1, 2.0e-2, 8.3e-3, 1.3e-5, 1.7e-7.
+    (:mod:`pipeline.physics.coordinates`). The knee coordinate's atol is capped at the width's
+    fraction, not at the knee's span in u (1e-3 (w + c)): with the span, the integrator steps
+    across theta''s fast passages through the knee at loose tolerances. The resulting errors at
+    each rtol are measured by the benchmark (``docs/benchmarks.md``).
     """
     disk = scene.disk
     sag = disk.mass * scene.g / disk.stiffness  # static bending under the weight, m

@@ -4,8 +4,8 @@ With the smooth friction law the d1 moment is ``d1 tanh(theta' / w)``: across th
 |theta'| of a few widths w (1e-7 rad/s by default), it turns over from -d1 to d1. Where
 theta' sticks in the knee the rates are stiff (theta'' relaxes at ~d1 / (I w), 1e8 1/s
 on the paper's disk), theta' must be resolved to a fraction of w, and the reaction force
-moves with theta' / w: Fz's error was 1e5 times the tolerance there. So the integrator
-carries theta' as its *knee coordinate*
+moves with theta' / w: carried as theta' itself, Fz's error is ~1e5 times the tolerance
+there. So the integrator carries theta' as its *knee coordinate*
 
     u = theta' + c tanh(theta' / w),        du / dtheta' = 1 + (c / w) sech^2(theta' / w),
 
@@ -14,10 +14,9 @@ the knee spans ~c in u instead of w in theta'. The stiffness is unchanged (an ei
 not depend on the coordinates), but over a Rosenbrock step the d1 term is nearly linear in u
 where in theta' it bends across the knee within the step, and an error in u is an error
 c / w times smaller in theta'. The map is exact and monotone; only the state the integrator
-sees changes, not the equations. On the paper's pseudosteady scene the largest error of theta,
-phi', w1 and Fz at the default rtol 1e-10 fell from 6.9e-6 to 1.4e-8 (5.7e-9 with today's dynamics
-and step control), and 1e-6 took rtol 1e-7 (1.7e5 RHS evaluations; 1.5e5 today) instead of ~5e-12
-(3.0e5).
+sees changes, not the equations. On the paper's scene, when it was introduced, Fz's largest
+error at the default rtol 1e-10 fell from 6.9e-6 to 1.4e-8, and a largest error of 1e-6 took
+rtol 1e-7 instead of ~5e-12.
 ``c = KNEE_SPREAD sqrt(g / R)`` (the disk's rolling rate; the parameter ``KNEE``); with the exact law,
 or d1 = 0, c = 0 and u is theta' itself.
 
@@ -33,10 +32,9 @@ import numpy as np
 from .friction import SATURATION, SMOOTH
 from .parameters import KNEE, SIGN_WIDTH, THETADOT
 
-#: c / sqrt(g / R): the knee's spread in u relative to the disk's rolling rate. Measured on the
-#: paper's pseudosteady and nonsteady scenes (c = 0.003, 0.01, 0.03 rad/s, rtol 1e-8 to 1e-10,
-#: an earlier atol): all three reached a largest error of 1e-6 at 1.3-1.9x fewer RHS evaluations
-#: than theta' itself, 0.01-0.03 best; 1e-2 gives c = 0.044 rad/s on the paper's disk.
+#: c / sqrt(g / R): the knee's spread in u relative to the disk's rolling rate (0.044 rad/s on the
+#: paper's disk). Spreads of 0.3-3 % of the rate all need fewer RHS evaluations than theta' itself
+#: at matched error on the paper's scenes, 1-3 % the fewest.
 KNEE_SPREAD = 1e-2
 #: Cap on :func:`knee_rate`'s iterations, a guarantee of termination (at most ~18 are used).
 KNEE_ITERATIONS = 64
