@@ -188,7 +188,7 @@ def simulate(scene, *, fs=None, progress=None):
     chatter = ChatterGuard()
     tick = time.perf_counter()
     while reason is None:
-        budget = min(STEPS_PER_CHUNK, scene.solver.max_steps - int(stats[0]))
+        budget = min(STEPS_PER_CHUNK, scene.solver.max_steps - int(stats[rk.STEPS]))
         if budget <= 0:
             reason = rk.STATUS[rk.MAX_STEPS]
             break

@@ -66,8 +66,8 @@ import numpy as np
 
 from .._numba_cache import package_cache
 from .linalg import factor_shifted, solve_shifted
-from .tableaus import (A, B, C, D, E3, E5, N_STAGES, RA, RC, RH, RODAS_ALPHA, RODAS_GAMMA, RODAS_ORDER,
-                       RODAS_STAGES)
+from .tableaus import (A, B, C, D, E3, E5, N_STAGES, N_STAGES_EXTENDED, RA, RC, RH, RODAS_ALPHA, RODAS_GAMMA,
+                       RODAS_ORDER, RODAS_STAGES)
 
 #: Integration methods (the ``method`` argument of the loop).
 DOP853, RODAS5P, AUTO = 0, 1, 2
@@ -77,7 +77,8 @@ METHODS = {"dop853": DOP853, "rodas5p": RODAS5P, "auto": AUTO}
 #: none).
 METHOD_ASKED, METHOD_IN_USE, SWITCH_VOTES_CAST, LAST_PROPOSAL = 0, 1, 2, 3
 N_CARRY = 4
-#: Entries of the loop's ``stats`` array.
+#: Entries of the loop's ``stats`` array, and their names.
+STEPS, REJECTED_STEPS, RHS_EVALUATIONS, IMPLICIT_STEPS, METHOD_SWITCHES = range(5)
 N_STATS = 5
 STATS = ("steps", "rejected_steps", "rhs_evaluations", "implicit_steps", "method_switches")
 
@@ -208,7 +209,7 @@ def rodas_dense_coefficients(U, y_old, y_new, F):
 
 @numba.njit(cache=True, inline="always")
 def dense_coefficients(K, h, y_old, y_new, F):
-    """Fill ``F`` (shape (7, n)) with the DOP853 interpolant of a step; needs K[0:16]."""
+    """Fill ``F`` (shape (7, n)) with the DOP853 interpolant of a step; needs K[0:N_STAGES_EXTENDED]."""
     n = y_old.shape[0]
     f_old = K[0]
     f_new = K[N_STAGES]
@@ -219,7 +220,7 @@ def dense_coefficients(K, h, y_old, y_new, F):
         F[2, i] = 2.0 * dy - h * (f_new[i] + f_old[i])
         for r in range(4):
             acc = 0.0
-            for s in range(16):
+            for s in range(N_STAGES_EXTENDED):
                 acc += D[r, s] * K[s, i]
             F[3 + r, i] = h * acc
 
@@ -406,7 +407,7 @@ def adaptive_loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, st
         raise ValueError("atol and the rows of Y must have the state's length")
     if stats.shape[0] < N_STATS or carry.shape[0] < N_CARRY:
         raise ValueError("stats needs N_STATS entries and carry N_CARRY (rk.new_carry)")
-    K = np.empty((16, n))   # DOP853 stages; Rodas5P uses rows 0-7; row N_STAGES is f(y_new)
+    K = np.empty((N_STAGES_EXTENDED, n))   # DOP853 stages; Rodas5P uses rows 0-7; row N_STAGES is f(y_new)
     U = np.empty((RODAS_STAGES, n))
     active = jacobian_columns if jacobian_columns.shape[0] > 0 else np.arange(n)
     passive = passive_states(active, n)
@@ -451,7 +452,7 @@ def advance(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, c
         copy_into(y, Y[k_out])
         k_out += 1
     rhs(t, y, p, K[0])
-    stats[2] += 1
+    stats[RHS_EVALUATIONS] += 1
     events(t, y, K[0], p, g_old)
     for e in range(n_events):  # a start exactly on an event's zero is no crossing
         if not g_old[e] >= 0.0:
@@ -473,7 +474,7 @@ def advance(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, c
         for i in range(n):
             y_stage[i] = y[i] + h0 * K[0, i]
         rhs(t + h0, y_stage, p, K[1])
-        stats[2] += 1
+        stats[RHS_EVALUATIONS] += 1
         d2 = 0.0
         for i in range(n):
             sc = atol[i] + rtol * abs(y[i])
@@ -511,7 +512,7 @@ def advance(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, c
                             J[i, c] = (K[1, i] - K[0, i]) / delta
                         for a in range(m):
                             J_active[a, c] = J[active[a], c]
-                    stats[2] += m
+                    stats[RHS_EVALUATIONS] += m
                     have_jacobian = True
                 shift = 1.0 / (RODAS_GAMMA * h_try)
                 err = np.inf
@@ -525,7 +526,7 @@ def advance(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, c
                     for i in range(n):
                         y_new[i] = y_stage[i] + U[RODAS_STAGES - 1, i]
                     rhs(t_new, y_new, p, K[N_STAGES])
-                    stats[2] += RODAS_STAGES
+                    stats[RHS_EVALUATIONS] += RODAS_STAGES
                     if all_finite(y_new) and all_finite(K[N_STAGES]):
                         err = rms_error(U[RODAS_STAGES - 1], y, y_new, rtol, atol)
                 exponent = RODAS_ERROR_EXPONENT
@@ -535,7 +536,7 @@ def advance(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, c
                     rhs(t + C[s] * h_try, y_stage, p, K[s])
                 stage_state(K, B, N_STAGES, h_try, y, y_new)
                 rhs(t_new, y_new, p, K[N_STAGES])
-                stats[2] += N_STAGES
+                stats[RHS_EVALUATIONS] += N_STAGES
                 if not all_finite(y_new) or not all_finite(K[N_STAGES]):
                     err = np.inf
                 else:
@@ -549,12 +550,12 @@ def advance(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, c
                 break
             h *= max(MIN_FACTOR, SAFETY * err ** exponent) if np.isfinite(err) else MIN_FACTOR
             rejected = True
-            stats[1] += 1
-        stats[0] += 1
+            stats[REJECTED_STEPS] += 1
+        stats[STEPS] += 1
         steps += 1
         step_implicit = implicit
         if step_implicit:
-            stats[3] += 1
+            stats[IMPLICIT_STEPS] += 1
         else:  # DOP853 takes the smaller of this proposal and the last (the module's docstring)
             proposal = h_next
             if carry[LAST_PROPOSAL] > 0.0:
@@ -573,7 +574,7 @@ def advance(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, c
                 carry[METHOD_IN_USE] = RODAS5P if implicit else DOP853
                 carry[SWITCH_VOTES_CAST] = 0
                 carry[LAST_PROPOSAL] = 0.0
-                stats[4] += 1
+                stats[METHOD_SWITCHES] += 1
 
         # The dense output is built only for a step that holds a sample or an event.
         events(t_new, y_new, K[N_STAGES], p, g_new)
@@ -584,10 +585,10 @@ def advance(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, c
             if step_implicit:
                 rodas_dense_coefficients(U, y, y_new, F)
             else:  # DOP853's 3 extra stages
-                for s in range(N_STAGES + 1, 16):
+                for s in range(N_STAGES + 1, N_STAGES_EXTENDED):
                     stage_state(K, A[s], s, h_try, y, y_stage)
                     rhs(t + C[s] * h_try, y_stage, p, K[s])
-                stats[2] += 3
+                stats[RHS_EVALUATIONS] += N_STAGES_EXTENDED - N_STAGES - 1
                 dense_coefficients(K, h_try, y, y_new, F)
 
         # Terminal events: locate the earliest crossing on the interpolant (Illinois; a bisection
@@ -610,7 +611,7 @@ def advance(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, c
                     break
                 interpolate(F, y, x, y_event)
                 rhs(t + x * h_try, y_event, p, f_event)
-                stats[2] += 1
+                stats[RHS_EVALUATIONS] += 1
                 events(t + x * h_try, y_event, f_event, p, g_mid)
                 if g_mid[e] > 0.0:
                     lo, g_lo = x, g_mid[e]
