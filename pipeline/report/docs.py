@@ -31,7 +31,11 @@ def _speedup_cell(scene, key):
     ratio, detail = scene["speedup_vs_scipy"].get(key), scene["speedup_detail"][key]
     if ratio is None:
         return "n/a (ours not reached)" if detail["ours_s"] is None else "n/a (no scipy method reached it)"
-    return f"{ratio:.1f}x vs {detail['fastest_scipy']}"
+    cell = f"{ratio:.1f}x vs {detail['fastest_scipy']}"
+    reference = scene["reference"]["error_estimate"]
+    if reference is not None and reference > float(key):
+        cell += f" (unverified: the reference is good to {reference:.1e} only)"
+    return cell
 
 
 def _scenes(bench):
@@ -71,7 +75,7 @@ def headline(bench, stress):
         HEADLINE_BEGIN,
         f"Speed-up of `simulate` over the fastest of scipy's `solve_ivp` methods (RK45, DOP853, Radau, "
         f"LSODA) on the same compiled right-hand side, at matched error (median times; benchmark of "
-        f"{bench['created'][:10]}, {bench['machine']['cpu_count']} cores):",
+        f"{bench['created'][:10]} on {bench['machine']['cpu_count']} cores of an {bench['machine']['cpu']}):",
         "",
         speedup_table(bench),
         "",
