@@ -162,6 +162,11 @@ def theta_held_parameters(params):
     return p
 
 
+def _bending_hz(params, mass_fraction):
+    """sqrt(K_w / (mass_fraction m)) / 2 pi: the bending mode with effective mass ``mass_fraction`` m, Hz."""
+    return math.sqrt(params[STIFFNESS] / (mass_fraction * params[MASS])) / (2.0 * math.pi)
+
+
 def rim_held_hz(params):
     """Bending frequency with the disk's attitude and contact held, sqrt(3 K_w / m) / 2 pi, Hz.
 
@@ -177,7 +182,7 @@ def rim_held_hz(params):
     float
         Hz.
     """
-    return math.sqrt(3.0 * params[STIFFNESS] / params[MASS]) / (2.0 * math.pi)
+    return _bending_hz(params, 1.0 / 3.0)
 
 
 def free_hz(params):
@@ -197,7 +202,7 @@ def free_hz(params):
     float
         Hz.
     """
-    return math.sqrt(12.0 * params[STIFFNESS] / params[MASS]) / (2.0 * math.pi)
+    return _bending_hz(params, 1.0 / 12.0)
 
 
 def rolling_hz(params):
@@ -219,7 +224,7 @@ def rolling_hz(params):
     float
         Hz.
     """
-    return math.sqrt(7.5 * params[STIFFNESS] / params[MASS]) / (2.0 * math.pi)
+    return _bending_hz(params, 2.0 / 15.0)
 
 
 def reference_frequencies(params):
