@@ -67,15 +67,12 @@ def natural_track(s, fs, band_hz):
     within ``NATURAL_REFINE`` of their median frequency, so frames in which the mode has
     decayed between excitations cannot lock onto harmonics of the forced vibration.
     """
-    nyquist_band = 0.45 * fs
-    wide = spectral.track_frequency(s["w1"], fs, fmin=band_hz[0], fmax=min(band_hz[1], nyquist_band))
+    wide = spectral.track_frequency(s["w1"], fs, fmin=band_hz[0], fmax=min(band_hz[1], 0.45 * fs))
     good = np.isfinite(wide.hz)
     if not good.any():
         return wide
     clear = good & (wide.snr >= np.median(wide.snr[good]))
-    centre = float(np.median(wide.hz[clear]))
-    return spectral.track_frequency(s["w1"], fs, fmin=centre * (1 - NATURAL_REFINE),
-                                    fmax=min(centre * (1 + NATURAL_REFINE), nyquist_band))
+    return _phase_track(s["w1"], fs, float(np.median(wide.hz[clear])))
 
 
 def stick_mask(thetadot, *, sign_law, width, d1):
