@@ -43,6 +43,15 @@ def read_json(path):
         return None
 
 
+def read_npz(path):
+    """The arrays of the ``.npz`` at ``path`` as a dict, or None when it is missing or unreadable."""
+    try:
+        with np.load(path) as npz:
+            return {name: npz[name] for name in npz.files}
+    except (OSError, ValueError):
+        return None
+
+
 def write_json(path, data):
     """Write ``data`` as indented JSON (NaN and inf become null), atomically."""
     with atomic_path(path) as tmp:

@@ -4,9 +4,7 @@ comparisons of every pair of scenes that differ only in E, rho, nu."""
 import os
 from pathlib import Path
 
-import numpy as np
-
-from ..io import atomic_path, read_json, write_json
+from ..io import atomic_path, read_json, read_npz, write_json
 from ..analysis.material import material_pairs
 from ..report import html
 from ..report.claims import paper_claims
@@ -58,8 +56,8 @@ def run_index(scenes, *, data_dir="data", reports_dir="reports"):
     comparisons = [run_compare(data_dir / a, data_dir / b, reports_dir / "compare" / f"{b}_vs_{a}.json")
                    for a, b in material_pairs(named, material=MATERIAL)]
     runs = {s["name"]: {"run": s["run"], "analysis": s["analysis"],
-                        "trajectory": _arrays(data_dir / s["name"] / TRAJECTORY),
-                        "tracks": _arrays(data_dir / s["name"] / TRACKS)} for s in sections}
+                        "trajectory": read_npz(data_dir / s["name"] / TRAJECTORY),
+                        "tracks": read_npz(data_dir / s["name"] / TRACKS)} for s in sections}
     claims = paper_claims(runs, comparisons=comparisons)
     write_json(reports_dir / "claims.json", claims)
     page = reports_dir / "index.html"
@@ -67,11 +65,3 @@ def run_index(scenes, *, data_dir="data", reports_dir="reports"):
         tmp.write_text(html.index_page(sections, comparisons, claims=claims))
     return page, comparisons
 
-
-def _arrays(path):
-    """The arrays of an ``.npz`` file, or None when it is missing or unreadable."""
-    try:
-        with np.load(path) as npz:
-            return {name: npz[name] for name in npz.files}
-    except (OSError, ValueError):
-        return None
