@@ -9,7 +9,8 @@ error-vs-evaluations are the SciML-style work-precision diagram.
   stops at theta = 1 deg, ~15.23 s), the paper's nonsteady scene (axis spin omega = -1.5,
   d = [15, 1.5, 0], 16 s), a smooth-friction scene (pseudosteady start, friction width
   0.1 rad/s, 8 s) and the paper's pseudosteady scene under the exact friction law (scipy
-  then runs the same chain of friction segments, see :class:`ScipyProblem`).
+  then runs the same chain of friction segments: both go through
+  :func:`pipeline.integrate.driver.run`, with another stepper).
 * **Reference**: the project's integrator at rtol :data:`REF_RTOL` (1e-13), checked against
   scipy's Radau (an independent, implicit method) at tight tolerance on the same right-hand
   side; the largest difference between the two is the reference's error estimate. Two more
@@ -20,7 +21,8 @@ error-vs-evaluations are the SciML-style work-precision diagram.
   switch to Rodas5P buys, ``speedup_vs_dop853_only``); time =
   ``stats["run_s"]`` (the kernel is compiled or loaded before timing), median of ``repeats``
   runs (more for runs of a few ms, see :meth:`Point.planned_runs`).
-* **scipy**: ``solve_ivp`` with RK45, DOP853, Radau and LSODA, driven by the same compiled
+* **scipy**: ``solve_ivp`` with RK45, DOP853, Radau and LSODA
+  (:class:`pipeline.integrate.steppers.ScipyStepper`), driven by the same compiled
   ``pipeline.physics.rhs`` wrapped as ``f(t, y)`` (allocating its output), the same
   per-component ``atol`` (:func:`pipeline.simulation.absolute_tolerance`), the same start,
   outputs at the same sample times (``t_eval``) and the theta_min stop as a terminal event
@@ -31,10 +33,8 @@ error-vs-evaluations are the SciML-style work-precision diagram.
 * **Timing order**: each point is run once (and scored), then timed again round-robin over
   the method's tolerances (:func:`time_rounds`), so its runs are spread over the sweep; and
   ours (``solver.method`` as the scene asks) runs one more round after each scipy method's
-  sweep, so its median spans the minutes in which scipy was timed. The machine's speed
-  drifts: in one process the same 16 s run took 0.063-0.068 s for 20 runs, then 0.045 s from
-  then on; the benchmark's pseudosteady ours, timed before scipy's methods only, came out 1.5x
-  slower than side by side with LSODA.
+  sweep, so its median spans the minutes in which scipy was timed (the machine's speed drifts
+  within one process).
 * **Error** of a run: for each of theta, phi', w1 and Fz (recomputed from the sampled states
   by :func:`pipeline.simulation.sample_signals`), max over the samples both runs hold of
   |x - x_ref|, divided by max |x_ref|; the run's error is the largest of the four. A run
@@ -64,25 +64,23 @@ import sys
 import tempfile
 import time
 import tracemalloc
-import types
 import warnings
 from pathlib import Path
 
 import numba
 import numpy as np
 import scipy
-from scipy.integrate import solve_ivp
 
 from . import physics
 from ._numba_cache import package_cache
 from .integrate import rk
 from .io import atomic_path, write_json
 from .physics import parameters as P
-from .physics import switching
-from .physics.dynamics import dynamics_at as _dynamics_at, friction_switch, holding_ratio
+from .physics.dynamics import dynamics_at as _dynamics_at
 from .scene import Scene, scene_from_dict
-from .simulation import (DISK_BINDINGS, STEPS_PER_CHUNK, ChatterGuard, absolute_tolerance, budget_checks,
-                         default_sample_rate, initial_state, integrate_disk, sample_signals, simulate)
+from .integrate import driver
+from .integrate.steppers import CompiledStepper, ScipyStepper
+from .simulation import DISK_BINDINGS, disk_problem, integrate_disk, sample_rate, simulate, trajectory
 
 PAPER_DISK = {"E": 193e9, "rho": 7860, "nu": 0.30, "R": 0.5, "c": 0.01}
 _PSEUDOSTEADY_START = {"kind": "pseudosteady", "theta_deg": 20, "b": 0.0, "P": [1.0, 1.0], "phi_deg": 0, "psi_deg": 0}
@@ -130,20 +128,13 @@ SCIPY_CAP_S = 30.0
 QUICK_SCIPY_CAP_S = 10.0
 #: A single scipy run is stopped after this long, s (it reports ``over the wall cap`` and is
 #: scored on the samples it reached, i.e. invalid): explicit methods on a stiff knee can take
-#: hours (RK45 at rtol 1e-3 on the paper's scene: 125 s carrying theta', over 10 min on its
-#: knee coordinate).
+#: hours.
 SCIPY_RUN_CAP_S = 180.0
 QUICK_SCIPY_RUN_CAP_S = 30.0
-#: RHS calls between two looks at the clock.
-_CLOCK_EVERY = 4096
 QUICK_T_END = 0.5
 
 _DECADES = [10.0 ** -k for k in range(3, 13)]            # 1e-3 .. 1e-12
 _HALF_DECADES = [10.0 ** (-k / 2) for k in range(6, 25)]  # 1e-3, 3.2e-4, ..., 1e-12
-
-
-class _OverTime(Exception):
-    """Raised inside ``solve_ivp``'s right-hand side when a run passes its wall cap."""
 
 
 #: Tolerance grids of the full run (chosen to keep it within ~15 min on 2 cores).
@@ -193,10 +184,6 @@ def bench_scenes(scenes=None, *, quick=False):
 def with_rtol(scene, rtol):
     """``scene`` with ``solver.rtol`` replaced."""
     return dataclasses.replace(scene, solver=dataclasses.replace(scene.solver, rtol=float(rtol)))
-
-
-def sample_rate(scene):
-    return float(scene.solver.fs or default_sample_rate(scene.disk))
 
 
 # ----------------------------------------------------------------------------- errors
@@ -310,131 +297,6 @@ def first_run_ours(scene, rtol, *, method=None):
     return Point(row, traj.signals, lambda: simulate(scene).stats["run_s"], project=True)
 
 
-class ScipyProblem:
-    """The scene's problem in ``solve_ivp`` terms, driven by the compiled ``physics.rhs``.
-
-    With the exact friction law the run is a chain of ``solve_ivp`` calls, one per segment of
-    constant friction signs, joined by the project's own switching rules
-    (:mod:`pipeline.physics.switching`), exactly as :func:`pipeline.simulation.simulate`
-    chains its compiled calls; the switch events of the active terms are terminal events.
-    """
-
-    def __init__(self, scene):
-        self.scene = scene
-        self.p = physics.parameter_vector(scene)
-        self.start = initial_state(scene)  # physical; the tolerances are scaled on it
-        self.y0 = physics.to_integration(self.start, self.p)  # the integrator's coordinates
-        self.fs = sample_rate(scene)
-        n = int(math.floor(scene.t_end * self.fs + 1e-9)) + 1
-        self.t_eval = np.arange(n) * (1.0 / self.fs)  # the project's sample times k * dt
-        self.calls = self.event_calls = 0
-        self.deadline = math.inf  # perf_counter() time at which a run is stopped
-        rhs, p = physics.rhs, self.p.copy()  # p: this run's parameters (switching changes its signs)
-        self.p_run = p
-
-        def f(t, y):
-            self.calls += 1
-            if self.calls % _CLOCK_EVERY == 0 and time.perf_counter() > self.deadline:
-                raise _OverTime
-            out = np.empty(P.N_STATE)
-            rhs(t, y, p, out)
-            return out
-
-        theta_min = float(self.p[P.THETA_MIN])
-
-        def theta_event(t, y):
-            self.event_calls += 1
-            return y[P.THETA] - theta_min
-
-        def switch_event(term):
-            def event(t, y):
-                self.event_calls += 1
-                hold = holding_ratio(y, p) if term == 0 and p[P.STICK1] == 1.0 else 0.0
-                return friction_switch(y, p, term, hold)
-            event.terminal = True
-            event.direction = -1.0
-            return event
-
-        theta_event.terminal = True
-        theta_event.direction = -1.0
-        self.f = f
-        exact = scene.friction.sign == "exact"
-        self.switch_terms = [i for i in range(3) if exact and scene.dissipation.d[i] > 0.0]
-        self.events = [theta_event] + [switch_event(i) for i in self.switch_terms]
-
-    def warm_up(self):
-        """Compile or load ``physics.rhs`` for contiguous and strided states (Radau's
-        finite-difference Jacobian passes strided columns); return the wall time, s."""
-        tick = time.perf_counter()
-        out = np.empty(P.N_STATE)
-        physics.rhs(0.0, self.y0.copy(), self.p, out)
-        strided = np.repeat(self.y0[:, None], 2, axis=1)[:, 0]
-        physics.rhs(0.0, strided, self.p, out)
-        holding_ratio(self.y0, self.p)
-        friction_switch(self.y0, self.p, 0, 0.0)
-        Y = np.ascontiguousarray(np.repeat(self.y0[None, :], 2, axis=0))
-        sample_signals(Y, self.p, self.fs)
-        return time.perf_counter() - tick
-
-    def solve(self, method, rtol, *, wall_cap=math.inf):
-        """One run of ``solve_ivp`` calls; return ``(sol, seconds, rhs_calls, n_warnings)``.
-
-        A run still going after ``wall_cap`` seconds is stopped: ``status`` -1, ``message``
-        ``"over the wall cap"``, the samples of its finished segments kept.
-
-        ``sol`` has ``t``, ``y`` (the samples, joined over the segments), ``status`` (1: the
-        theta_min stop, 0: t_end, -1: failure), ``message``, ``nfev``, ``njev``, ``nlu``
-        (summed), ``segments`` and ``pieces`` (for :func:`sample_signals`).
-        ``self.event_calls`` afterwards holds the calls of the event functions.
-        """
-        atol = absolute_tolerance(self.scene, self.start, rtol)
-        self.calls = self.event_calls = 0
-        p, y, t = self.p_run, self.y0.copy(), 0.0
-        p[:] = self.p
-        ts, ys, counts = [], [], {"nfev": 0, "njev": 0, "nlu": 0}
-        chatter, status, message = ChatterGuard(), None, None
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            tick = time.perf_counter()
-            self.deadline = tick + wall_cap
-            switching.start(y, p)
-            pieces, n_kept = [(0, p.copy())], 0
-            while True:
-                t_eval = self.t_eval[np.searchsorted(self.t_eval, t):]
-                try:
-                    seg = solve_ivp(self.f, (t, self.scene.t_end), y, method=method, t_eval=t_eval, rtol=rtol,
-                                    atol=atol, events=self.events)
-                except _OverTime:
-                    status, message = -1, "over the wall cap"
-                    break
-                for key in counts:
-                    counts[key] += int(getattr(seg, key))
-                ts.append(np.asarray(seg.t))
-                ys.append(np.asarray(seg.y).reshape(P.N_STATE, -1))
-                hit = [i for i, te in enumerate(seg.t_events or []) if len(te)]
-                status, message = seg.status, seg.message
-                if seg.status != 1 or hit[0] == 0:
-                    break
-                t, y = float(seg.t_events[hit[0]][0]), np.array(seg.y_events[hit[0]][0])
-                keep = ts[-1] < t  # the sample at the switch, if any, starts the next segment
-                ts[-1], ys[-1] = ts[-1][keep], ys[-1][:, keep]
-                n_kept += len(ts[-1])
-                switching.switch(self.switch_terms[hit[0] - 1], y, p)
-                pieces.append((n_kept, p.copy()))
-                if chatter.switched(t):
-                    status, message = -1, "friction_chatter"
-                    break
-            seconds = time.perf_counter() - tick
-            self.deadline = math.inf
-        ts, ys = ts or [np.empty(0)], ys or [np.empty((P.N_STATE, 0))]
-        sol = types.SimpleNamespace(t=np.concatenate(ts), y=np.concatenate(ys, axis=1), status=status,
-                                    message=message, segments=len(ts), pieces=pieces, **counts)
-        return sol, seconds, self.calls, len(caught)
-
-    def signals(self, sol):
-        return sample_signals(physics.to_physical(sol.y.T, self.p), self.p, self.fs, pieces=sol.pieces)
-
-
 def run_repeats(first_s, repeats):
     """Runs of a configuration whose first run took ``first_s``: all ``repeats`` when fast,
     3 under 3 s, 1 beyond."""
@@ -445,35 +307,40 @@ def run_repeats(first_s, repeats):
     return 1
 
 
-def _scipy_stop_reason(sol):
-    if sol.status == 1:
-        return "theta_min"
-    if sol.status == 0:
-        return "t_end"
-    return f"failed: {sol.message}"
+def run_scipy(scene, method, rtol, *, wall_cap=math.inf):
+    """``solve_ivp(method)`` on ``scene`` at ``rtol``, through the project's driver (the same
+    segments, events and stops as :func:`simulate`): a :class:`pipeline.simulation.Trajectory`.
+
+    A run still going after ``wall_cap`` seconds stops as ``failed: over the wall cap``, the
+    samples of its finished segments kept. ``stats`` holds the stepper's counters
+    (:meth:`pipeline.integrate.steppers.ScipyStepper.counters`) and ``run_s``.
+    """
+    problem = disk_problem(with_rtol(scene, rtol))
+    return trajectory(problem, driver.run(problem, ScipyStepper(method, wall_cap=wall_cap)))
 
 
-def first_run_scipy(problem, method, rtol, *, wall_cap=math.inf):
-    """``solve_ivp(method)`` at ``rtol``, run once (stopped after ``wall_cap`` s): a :class:`Point`
-    (row as :func:`first_run_ours`, plus ``nfev``, ``njev``, ``nlu``, and ``warnings`` when there
-    were any)."""
-    sol, first, calls, n_warn = problem.solve(method, rtol, wall_cap=wall_cap)
+def first_run_scipy(scene, method, rtol, *, wall_cap=math.inf):
+    """:func:`run_scipy`, run once: a :class:`Point` (row as :func:`first_run_ours`, with
+    ``rhs_evals`` counting every call of the right-hand side, plus ``nfev``, ``njev``, ``nlu``,
+    and ``warnings`` when there were any)."""
+    traj = run_scipy(scene, method, rtol, wall_cap=wall_cap)
+    st = traj.stats
     row = {
-        "tolerance": float(rtol), "seconds_all": [first], "rhs_evals": int(calls), "nfev": int(sol.nfev),
-        "njev": int(sol.njev), "nlu": int(sol.nlu), "t_stop_s": float(sol.t[-1]) if sol.t.size else 0.0,
-        "stop_reason": _scipy_stop_reason(sol),
+        "tolerance": float(rtol), "seconds_all": [st["run_s"]], "rhs_evals": st["rhs_calls"], "nfev": st["nfev"],
+        "njev": st["njev"], "nlu": st["nlu"], "t_stop_s": traj.t_stop, "stop_reason": traj.stop_reason,
     }
-    if problem.switch_terms:
-        row["segments"] = sol.segments
-    if n_warn:
-        row["warnings"] = n_warn
-    return Point(row, problem.signals(sol), lambda: problem.solve(method, rtol, wall_cap=wall_cap)[1], project=False)
+    if scene.friction.sign == "exact":
+        row["segments"] = 1 + sum(st["friction_segments"].values())
+    if st["warnings"]:
+        row["warnings"] = st["warnings"]
+    return Point(row, traj.signals, lambda: run_scipy(scene, method, rtol, wall_cap=wall_cap).stats["run_s"],
+                 project=False)
 
 
 # ----------------------------------------------------------------------------- reference
 
 
-def reference(scene, problem, *, quick=False, progress=None):
+def reference(scene, *, quick=False, progress=None):
     """The scene's reference signals and a record of how far they can be trusted."""
     say = progress or (lambda msg: None)
     traj = simulate(with_rtol(scene, REF_RTOL))
@@ -490,11 +357,12 @@ def reference(scene, problem, *, quick=False, progress=None):
                                   "error": max(errors.values()), "n_compared": n}
     for method, rtol in (("DOP853", DOP853_CHECK_RTOL),
                          ("Radau", QUICK_RADAU_CHECK_RTOL if quick else RADAU_CHECK_RTOL)):
-        sol, seconds, calls, n_warn = problem.solve(method, rtol)
-        errors, n = signal_errors(problem.signals(sol), ref)
+        check = run_scipy(scene, method, rtol)
+        seconds = check.stats["run_s"]
+        errors, n = signal_errors(check.signals, ref)
         checks[method] = {"method": f"scipy {method}", "rtol": rtol, "errors": errors, "error": max(errors.values()),
-                          "n_compared": n, "seconds": seconds, "rhs_evals": calls,
-                          "stop_reason": _scipy_stop_reason(sol), "t_stop_s": float(sol.t[-1])}
+                          "n_compared": n, "seconds": seconds, "rhs_evals": check.stats["rhs_calls"],
+                          "stop_reason": check.stop_reason, "t_stop_s": check.t_stop}
         say(f"{scene.name}: reference vs scipy {method} (rtol {rtol:g}): {max(errors.values()):.2g} "
             f"({seconds:.1f} s)")
     info["checks"] = checks
@@ -582,9 +450,7 @@ def speedups(methods, key="seconds"):
 def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
     """Reference, sweeps and speedups of one scene (the scene's JSON record)."""
     say = progress or (lambda msg: None)
-    problem = ScipyProblem(scene)
-    problem.warm_up()
-    ref, ref_info = reference(scene, problem, quick=quick, progress=progress)
+    ref, ref_info = reference(scene, quick=quick, progress=progress)
     cap = QUICK_SCIPY_CAP_S if quick else SCIPY_CAP_S
     run_cap = QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S
     methods, ours_points = {}, []
@@ -597,7 +463,7 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
             if method in PROJECT_METHODS:
                 pt = first_run_ours(scene, rtol, method=PROJECT_METHODS[method])
             else:
-                pt = first_run_scipy(problem, method, rtol, wall_cap=run_cap)
+                pt = first_run_scipy(scene, method, rtol, wall_cap=run_cap)
             row = _score(pt.row, pt.signals, ref)
             pt.signals = None  # scored: the timing rounds need only the row
             if row["seconds_all"][0] > cap:
@@ -624,7 +490,7 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
         ours, explicit = (cost_at_error(methods[m]["rows"], target)[0] for m in (OURS, OURS_EXPLICIT))
         switch_gain[target_key(target)] = explicit / ours if ours and explicit else None
     return {
-        "scene": scene.to_dict(), "fs_hz": problem.fs, "n_samples": ref_info["n_samples"],
+        "scene": scene.to_dict(), "fs_hz": sample_rate(scene), "n_samples": ref_info["n_samples"],
         "t_stop_s": ref_info["t_stop_s"], "stop_reason": ref_info["stop_reason"],
         "reference": ref_info, "methods": methods,
         "speedup_vs_scipy": ratio, "speedup_detail": detail, "speedup_vs_scipy_min_times": ratio_min,
@@ -654,17 +520,16 @@ def memory_check(scene, *, tolerances=(1e-6, 1e-12)):
     The project's working arrays inside the compiled loop (16 x 11 stages, the interpolant)
     are allocated by numba, a few kB whatever the step count, and are not traced.
     """
-    problem = ScipyProblem(scene)
-    problem.warm_up()
-    _drive(integrate_disk, dataclasses.replace(scene, t_end=1e-3), 1e-6)  # load the kernel untraced
-    n = len(problem.t_eval)
+    for stepper in (CompiledStepper(integrate_disk), ScipyStepper("DOP853")):  # load the kernels untraced
+        driver.run(disk_problem(dataclasses.replace(scene, t_end=1e-3)), stepper)
+    n = disk_problem(scene).n_samples
     out = {"method": "tracemalloc peak of Python/numpy allocations during one call (numba's fixed-size "
                      "work arrays inside the compiled loop are not traced)",
            "scene": scene.name, "n_samples": n, "state_output_bytes": n * P.N_STATE * 8, "runs": []}
     for rtol in tolerances:
         holder = {}
-        peak = _traced_peak(lambda: holder.setdefault("drive", _drive(integrate_disk, scene, rtol)))
-        steps = holder["drive"][1][0]
+        peak = _traced_peak(lambda: holder.setdefault("drive", _drive(integrate_disk, with_rtol(scene, rtol))))
+        steps = holder["drive"].stats["steps"]
         out["runs"].append({"method": OURS, "part": "integration", "rtol": rtol, "steps": steps, "peak_bytes": peak})
         peak = _traced_peak(lambda: simulate(with_rtol(scene, rtol)))
         out["runs"].append({"method": OURS, "part": "outputs", "rtol": rtol, "steps": steps, "peak_bytes": peak})
@@ -672,14 +537,15 @@ def memory_check(scene, *, tolerances=(1e-6, 1e-12)):
         gc.collect()
         tracemalloc.start()
         try:
-            sol = problem.solve("DOP853", rtol)[0]
+            problem = disk_problem(with_rtol(scene, rtol))
+            sol = driver.run(problem, ScipyStepper("DOP853"))
             integration = tracemalloc.get_traced_memory()[1]
-            budget_checks(problem.signals(sol), problem.p)
+            trajectory(problem, sol)
             outputs = max(integration, tracemalloc.get_traced_memory()[1])
         finally:
             tracemalloc.stop()
+        steps = sol.stats["event_calls"]
         del sol
-        steps = problem.event_calls
         out["runs"].append({"method": "DOP853", "part": "integration", "rtol": rtol, "steps": steps,
                             "peak_bytes": integration})
         out["runs"].append({"method": "DOP853", "part": "outputs", "rtol": rtol, "steps": steps,
@@ -742,25 +608,11 @@ with package_cache():
     _LOOP_NO_LIFTOFF = rk.compile_loop("bench_no_liftoff", **{**DISK_BINDINGS, "events": _theta_event_only})
 
 
-def _drive(kernel, scene, rtol):
-    """Run a loop variant over ``scene`` as :func:`simulate` does; return ``(seconds, stats, compile_s)``."""
-    fs = sample_rate(scene)
-    p = physics.parameter_vector(scene)
-    y = initial_state(scene)
-    atol = absolute_tolerance(scene, y, rtol)
-    y = physics.to_integration(y, p)
-    n_samples = int(math.floor(scene.t_end * fs + 1e-9)) + 1
-    Y = np.empty((n_samples, P.N_STATE))
-    stats = np.zeros(rk.N_STATS, dtype=np.int64)
-    carry = rk.new_carry(scene.solver.method)
-    tick = time.perf_counter()
-    kernel(0.0, y.copy(), 0.0, 0.0, p, rtol, atol, 1.0 / fs, 0, Y[:0], 0, stats.copy(), carry.copy())
-    compile_s = time.perf_counter() - tick
-    t, h, k, status = 0.0, 0.0, 0, rk.PAUSED
-    tick = time.perf_counter()
-    while status == rk.PAUSED:
-        status, t, h, k = kernel(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, STEPS_PER_CHUNK, stats, carry)
-    return time.perf_counter() - tick, [int(v) for v in stats], compile_s
+def _drive(loop, scene):
+    """Run ``scene`` with a variant of the compiled loop, as :func:`simulate` does: the
+    :class:`pipeline.integrate.driver.Solution`."""
+    stepper = CompiledStepper(loop, method=scene.solver.method, max_steps=scene.solver.max_steps)
+    return driver.run(disk_problem(scene), stepper)
 
 
 def kernel_profile(scene, *, rtol=None, rounds=7):
@@ -773,15 +625,17 @@ def kernel_profile(scene, *, rtol=None, rounds=7):
     """
     rtol = float(rtol or scene.solver.rtol)
     kernels = {"project": integrate_disk, "motion_twice": _LOOP_MOTION_TWICE, "no_liftoff_check": _LOOP_NO_LIFTOFF}
-    compile_s = {name: _drive(kern, dataclasses.replace(scene, t_end=1e-3), rtol)[2] for name, kern in kernels.items()}
+    scene = with_rtol(scene, rtol)
+    compile_s = {name: _drive(kern, dataclasses.replace(scene, t_end=1e-3)).compile_s for name, kern in kernels.items()}
     times = {name: [] for name in kernels}
     stats = {}
     for _ in range(max(1, rounds)):
         for name, kern in kernels.items():
-            seconds, stats[name], _ = _drive(kern, scene, rtol)
-            times[name].append(seconds)
+            sol = _drive(kern, scene)
+            stats[name] = sol.stats
+            times[name].append(sol.run_s)
     best = {name: min(v) for name, v in times.items()}
-    steps, rejected, evals = stats["project"][:3]
+    steps, rejected, evals = (stats["project"][key] for key in ("steps", "rejected_steps", "rhs_evaluations"))
     motion_s = max(0.0, best["motion_twice"] - best["project"])
     liftoff_s = max(0.0, best["project"] - best["no_liftoff_check"])
     loop_s = best["project"] - motion_s - liftoff_s

@@ -1,19 +1,20 @@
-"""Simulate a scene: compose the compiled DOP853 loop with the disk's equations.
+"""Simulate a scene: compose the integration driver with the disk's equations.
 
 :func:`simulate` is the Python API of the simulate stage; it reads nothing from and
-writes nothing to disk.
+writes nothing to disk. :func:`disk_problem` is the scene as an integration problem, which
+the benchmark hands to other steppers.
 """
-import collections
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import physics
-from .integrate import rk
+from .integrate import driver, rk
+from .integrate.steppers import CompiledStepper
 from .physics import parameters as P
 from .physics import switching
+from .physics.dynamics import friction_switch, holding_ratio
 from .physics.kinematics import rotation_matrix
 
 #: What the generic loop is bound to for the disk (:func:`pipeline.integrate.rk.compile_loop`).
@@ -21,24 +22,25 @@ DISK_BINDINGS = dict(rhs=physics.rhs, events=physics.events, n_events=len(physic
                      jacobian_columns=physics.JACOBIAN_COLUMNS, difference_limit=physics.difference_limit)
 integrate_disk = rk.compile_loop("deformable_disk", **DISK_BINDINGS)
 
-#: Accepted steps per call of the compiled loop: progress is reported between calls.
-STEPS_PER_CHUNK = 20_000
-#: Exact friction law: this many switches within CHATTER_SPAN x max(1, t) seconds end the run
-#: ("friction_chatter": the signs no longer settle, a Zeno-like cascade).
-CHATTER_SWITCHES, CHATTER_SPAN = 200, 1e-9
+
+def watched_events(p):
+    """The disk's events for a stepper that evaluates them one by one: theta_min, and the
+    friction switches of the terms that can switch (the exact law, d_i > 0); lift-off is
+    watched by the compiled loop only."""
+    theta_min = float(p[P.THETA_MIN])
+    out = [(0, lambda y, p: y[P.THETA] - theta_min)]
+    if p[P.SIGN_LAW] == physics.SIGN_LAWS.index("exact"):
+        for term in range(3):
+            if p[P.D1 + term] > 0.0:
+                out.append((physics.STOP_EVENTS + term, lambda y, p, term=term: friction_switch(
+                    y, p, term, holding_ratio(y, p) if term == 0 and p[P.STICK1] == 1.0 else 0.0)))
+    return out
 
 
-class ChatterGuard:
-    """Watches the times of friction switches for a Zeno-like cascade (see CHATTER_SWITCHES)."""
-
-    def __init__(self):
-        self.recent = collections.deque(maxlen=CHATTER_SWITCHES)
-
-    def switched(self, t):
-        """Record a switch at ``t`` (s); True when the run should stop as ``friction_chatter``."""
-        self.recent.append(t)
-        return (len(self.recent) == self.recent.maxlen
-                and self.recent[-1] - self.recent[0] <= CHATTER_SPAN * max(1.0, t))
+#: The disk as the integration driver sees it: its events and the exact friction law's segments.
+DISK = driver.System(rhs=physics.rhs, events=physics.events, event_names=physics.EVENT_NAMES,
+                     n_stop_events=physics.STOP_EVENTS, segment_kinds=("stick", "slip", "flip"),
+                     start=switching.start, switch=switching.switch, watched_events=watched_events)
 
 
 SIGNALS = ("t", "x1", "y1", "z1", "phi", "theta", "psi", "w1", "phidot", "thetadot", "psidot", "w1dot",
@@ -148,6 +150,27 @@ def absolute_tolerance(scene, y0, rtol):
     return atol
 
 
+def sample_rate(scene):
+    """The scene's output sample rate, Hz: ``solver.fs`` or :func:`default_sample_rate`."""
+    return float(scene.solver.fs or default_sample_rate(scene.disk))
+
+
+def disk_problem(scene, *, fs=None):
+    """``scene`` as an integration problem (:class:`pipeline.integrate.driver.Problem`).
+
+    The start in the integrator's coordinates (theta' as its knee coordinate), the parameter
+    vector, the samples at ``fs`` (Hz; default :func:`sample_rate`) over [0, t_end] and the
+    tolerances of ``solver.rtol`` (:func:`absolute_tolerance`).
+    """
+    fs = float(fs or sample_rate(scene))
+    p = physics.parameter_vector(scene)
+    y = initial_state(scene)
+    atol = absolute_tolerance(scene, y, scene.solver.rtol)
+    return driver.Problem(system=DISK, y0=physics.to_integration(y, p), p=p, t_end=float(scene.t_end),
+                          fs=fs, n_samples=int(math.floor(scene.t_end * fs + 1e-9)) + 1,
+                          rtol=float(scene.solver.rtol), atol=atol)
+
+
 def simulate(scene, *, fs=None, progress=None):
     """Integrate ``scene`` and sample its motion.
 
@@ -166,51 +189,25 @@ def simulate(scene, *, fs=None, progress=None):
     Trajectory
         Samples up to the stop, whatever stopped it.
     """
-    fs = float(fs or scene.solver.fs or default_sample_rate(scene.disk))
-    p = physics.parameter_vector(scene)
-    y = initial_state(scene)
-    rtol = scene.solver.rtol
-    atol = absolute_tolerance(scene, y, rtol)
-    y = physics.to_integration(y, p)  # theta' as its knee coordinate, until the samples are read
-    n_samples = int(math.floor(scene.t_end * fs + 1e-9)) + 1
-    Y = np.empty((n_samples, P.N_STATE))
-    stats = np.zeros(rk.N_STATS, dtype=np.int64)
-    carry = rk.new_carry(scene.solver.method)
+    problem = disk_problem(scene, fs=fs)
+    stepper = CompiledStepper(integrate_disk, method=scene.solver.method, max_steps=scene.solver.max_steps)
+    sol = driver.run(problem, stepper, progress=progress)
+    return trajectory(problem, sol, stats=dict(rtol=problem.rtol, atol=problem.atol.tolist(),
+                                               method=scene.solver.method))
 
-    tick = time.perf_counter()  # first call compiles (or loads the cache) on an empty interval
-    integrate_disk(0.0, y.copy(), 0.0, 0.0, p, rtol, atol, 1.0 / fs, 0, Y[:0], 0, stats.copy(), carry.copy())
-    compile_s = time.perf_counter() - tick
 
-    t, h, k, status, reason = 0.0, 0.0, 0, rk.PAUSED, None
-    switching.start(y, p)
-    segments = {"stick": 0, "slip": 0, "flip": 0}
-    pieces = [(0, p.copy())]  # (first sample, parameters) of each friction segment
-    chatter = ChatterGuard()
-    tick = time.perf_counter()
-    while reason is None:
-        budget = min(STEPS_PER_CHUNK, scene.solver.max_steps - int(stats[rk.STEPS]))
-        if budget <= 0:
-            reason = rk.STATUS[rk.MAX_STEPS]
-            break
-        status, t, h, k = integrate_disk(t, y, h, scene.t_end, p, rtol, atol, 1.0 / fs, k, Y, budget, stats, carry)
-        if status >= rk.EVENT0 + physics.STOP_EVENTS:  # a friction term switches: next segment
-            segments[switching.switch(status - rk.EVENT0 - physics.STOP_EVENTS, y, p)] += 1
-            pieces.append((k, p.copy()))
-            if chatter.switched(t):
-                reason = "friction_chatter"
-        elif status >= rk.EVENT0:
-            reason = physics.EVENT_NAMES[status - rk.EVENT0]
-        elif status != rk.PAUSED:
-            reason = rk.STATUS[status]
-        if progress is not None:
-            progress(t, scene.t_end)
-    run_s = time.perf_counter() - tick
+def trajectory(problem, sol, *, stats=None):
+    """The :class:`Trajectory` of a disk problem's :class:`pipeline.integrate.driver.Solution`.
 
-    signals = sample_signals(physics.to_physical(Y[:k], p), p, fs, pieces=pieces)
-    stats_out = dict(zip(rk.STATS, stats.tolist()), compile_s=compile_s, run_s=run_s, rtol=rtol,
-                     atol=atol.tolist(), method=scene.solver.method, friction_segments=segments)
-    return Trajectory(signals=signals, fs=fs, stop_reason=reason, t_stop=float(t),
-                      final_state=physics.to_physical(y, p), stats=stats_out, checks=budget_checks(signals, p))
+    ``stats``: entries added to the solution's counters and wall times.
+    """
+    p = problem.p
+    signals = sample_signals(physics.to_physical(sol.y, p), p, problem.fs, pieces=sol.pieces)
+    stats_out = dict(sol.stats, compile_s=sol.compile_s, run_s=sol.run_s, **(stats or {}),
+                     friction_segments=sol.segments)
+    return Trajectory(signals=signals, fs=problem.fs, stop_reason=sol.stop_reason, t_stop=sol.t_stop,
+                      final_state=physics.to_physical(sol.y_stop, sol.pieces[-1][1]), stats=stats_out,
+                      checks=budget_checks(signals, p))
 
 
 def sample_signals(Y, p, fs, *, pieces=None):

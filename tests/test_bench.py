@@ -5,7 +5,9 @@ import statistics
 
 import pytest
 
-from pipeline import bench
+from pipeline import bench, simulation
+from pipeline.integrate import driver, steppers
+from pipeline.integrate.steppers import ScipyStepper
 
 from conftest import make_scene
 
@@ -136,32 +138,34 @@ def test_scenes_are_selected_by_name_and_cut_short_when_quick():
 def test_scipy_follows_the_exact_friction_law_segment_by_segment():
     """The scipy chain of solve_ivp calls switches where the project's driver does."""
     scene = make_scene("tiny_exact", t_end=0.5, friction={"sign": "exact"})
-    problem = bench.ScipyProblem(scene)
-    assert problem.switch_terms == [0, 1]  # d3 = 0 cannot switch
+    problem = simulation.disk_problem(scene)
+    watched = [index for index, _ in problem.system.watched_events(problem.p)]
+    assert watched == [0, 2, 3]  # theta_min and the switches of d1, d2 (d3 = 0 cannot switch)
     # rtol 1e-12: down to ~3e-11 either code can resolve one of the shortest sticks otherwise
     # (Fz off by ~1e-3 against rtol 1e-13, with the same number of switches)
-    sol, _, calls, _ = problem.solve("DOP853", 1e-12)
+    theirs = bench.first_run_scipy(scene, "DOP853", 1e-12)
     ours = bench.first_run_ours(scene, 1e-12)
-    row, ours = ours.row, ours.signals
-    assert sol.status == 0 and calls > 0
+    assert theirs.row["stop_reason"] == "t_end" and theirs.row["rhs_evals"] > 0
     # the unbent start rings the bending mode and theta' sticks and slips ~16 times in 0.5 s;
     # how many of the shortest sticks a run resolves depends on its steps (both codes move
     # between 31 and 35 switches in 0.3 s over rtol 1e-8 ... 1e-12)
-    assert row["segments"] > 30 and abs(sol.segments - row["segments"]) <= 4
-    errors, n = bench.signal_errors(problem.signals(sol), ours)
-    assert n == len(ours["t"]) and errors["theta"] < 1e-9 and errors["phidot"] < 1e-9, errors
+    assert ours.row["segments"] > 30 and abs(theirs.row["segments"] - ours.row["segments"]) <= 4
+    errors, n = bench.signal_errors(theirs.signals, ours.signals)
+    assert n == len(ours.signals["t"]) and errors["theta"] < 1e-9 and errors["phidot"] < 1e-9, errors
 
 
 def test_a_scipy_run_past_its_wall_cap_is_stopped_and_scored_invalid():
     """RK45 on the stiff knee takes minutes; the cap stops it with a named reason."""
     scene = make_scene("tiny_capped", t_end=0.5)
-    problem = bench.ScipyProblem(scene)
-    problem.warm_up()
-    sol, _, calls, _ = problem.solve("RK45", 1e-6, wall_cap=0.2)  # it would take ~4 s
-    assert sol.status == -1 and sol.message == "over the wall cap" and calls >= bench._CLOCK_EVERY
-    assert sol.t.size == sol.y.shape[1] and sol.y.shape[0] == bench.P.N_STATE
-    assert problem.deadline == math.inf  # the next run is not cut short
-    pt = bench.first_run_scipy(problem, "RK45", 1e-6, wall_cap=0.2)
+    stepper = ScipyStepper("RK45", wall_cap=0.2)  # it would take ~4 s
+    problem = simulation.disk_problem(bench.with_rtol(scene, 1e-6))
+    sol = driver.run(problem, stepper)
+    assert sol.stop_reason == "failed: over the wall cap" and sol.stats["rhs_calls"] >= steppers.CLOCK_EVERY
+    assert sol.y.shape[1] == bench.P.N_STATE and sol.t_stop < scene.t_end
+    assert stepper.deadline == math.inf  # the next run is not cut short
+    pt = bench.first_run_scipy(scene, "RK45", 1e-6, wall_cap=0.2)
     assert pt.row["stop_reason"] == "failed: over the wall cap"
     ref = bench.first_run_ours(scene, 1e-10).signals
     assert not bench._score(pt.row, pt.signals, ref)["valid"]
+
+

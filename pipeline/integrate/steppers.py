@@ -1,0 +1,213 @@
+"""Steppers: what advances a :class:`pipeline.integrate.driver.Problem` from event to event.
+
+A stepper is driven by :func:`pipeline.integrate.driver.run` through five calls:
+
+``prepare(problem) -> seconds``
+    compile or load what the run needs (outside the timed run); returns the wall time.
+``begin()`` / ``end()``
+    reset the counters before the timed run / release what it held after it.
+``advance(problem, t, y, h, p, k, samples) -> (status, t, h, k)``
+    integrate from ``t`` with the state ``y`` (updated in place), the proposed step ``h``
+    and the current segment's parameters ``p``, writing samples ``k, k+1, ...`` into
+    ``samples``; stop at ``t_end`` (status ``rk.FINISHED``), at an event (``rk.EVENT0 + i``),
+    at the end of a chunk (``rk.PAUSED``) or on failure (another code).
+``reason(status) -> str``, ``counters() -> dict``
+    the name of a failure code; the run's counters.
+
+:class:`CompiledStepper` is the project's compiled loop (:mod:`pipeline.integrate.rk`);
+:class:`ScipyStepper` is ``scipy.integrate.solve_ivp`` on the same compiled right-hand side,
+the benchmark's peer. Both see the same segments, because the driver, not the stepper,
+switches them.
+"""
+import math
+import time
+import warnings
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import rk
+
+#: Accepted steps per call of the compiled loop: progress is reported between calls.
+STEPS_PER_CHUNK = 20_000
+
+
+class CompiledStepper:
+    """The compiled adaptive loop of :func:`pipeline.integrate.rk.compile_loop`, in chunks.
+
+    Parameters
+    ----------
+    loop : numba dispatcher
+        A loop compiled for the problem's system.
+    method : str, keyword-only
+        ``dop853``, ``rodas5p`` or ``auto`` (:data:`pipeline.integrate.rk.METHODS`).
+    max_steps : int, keyword-only
+        Accepted steps after which the run stops as ``max_steps``.
+    steps_per_chunk : int, keyword-only
+        Accepted steps per call of the loop.
+    """
+
+    def __init__(self, loop, *, method="auto", max_steps=20_000_000, steps_per_chunk=STEPS_PER_CHUNK):
+        self.loop, self.method = loop, method
+        self.max_steps, self.steps_per_chunk = int(max_steps), int(steps_per_chunk)
+        self.stats = np.zeros(rk.N_STATS, dtype=np.int64)
+        self.carry = rk.new_carry(method)
+
+    def prepare(self, problem):
+        """Compile the loop (or load it from the cache) on an empty interval; the wall time, s."""
+        tick = time.perf_counter()
+        self.loop(0.0, problem.y0.copy(), 0.0, 0.0, problem.p.copy(), problem.rtol, problem.atol, problem.dt, 0,
+                  np.empty((0, problem.y0.size)), 0, np.zeros(rk.N_STATS, dtype=np.int64), rk.new_carry(self.method))
+        return time.perf_counter() - tick
+
+    def begin(self):
+        self.stats = np.zeros(rk.N_STATS, dtype=np.int64)
+        self.carry = rk.new_carry(self.method)
+
+    def end(self):
+        pass
+
+    def advance(self, problem, t, y, h, p, k, samples):
+        budget = min(self.steps_per_chunk, self.max_steps - int(self.stats[rk.STEPS]))
+        if budget <= 0:
+            return rk.MAX_STEPS, t, h, k
+        return self.loop(t, y, h, problem.t_end, p, problem.rtol, problem.atol, problem.dt, k, samples, budget,
+                         self.stats, self.carry)
+
+    def reason(self, status):
+        return rk.STATUS[status]
+
+    def counters(self):
+        """``steps``, ``rejected_steps``, ``rhs_evaluations``, ``implicit_steps``, ``method_switches``."""
+        return dict(zip(rk.STATS, self.stats.tolist()))
+
+
+class _OverTime(Exception):
+    """Raised inside the right-hand side when a scipy run passes its wall cap."""
+
+
+#: The scipy stepper reads the clock every this many right-hand side calls.
+CLOCK_EVERY = 4096
+#: The scipy stepper's status for a failed ``solve_ivp`` call (outside the loop's codes).
+FAILED = -1
+
+
+class ScipyStepper:
+    """``scipy.integrate.solve_ivp(method)`` on the system's compiled right-hand side.
+
+    One ``solve_ivp`` call per segment, with the events of ``system.watched_events`` as
+    terminal events falling through zero; ``samples`` are filled at the problem's sample
+    times (``t_eval``). A sample exactly at a segment switch starts the next segment, as in
+    the compiled loop.
+
+    Parameters
+    ----------
+    method : str
+        A ``solve_ivp`` method: ``RK45``, ``DOP853``, ``Radau``, ``LSODA``, ...
+    wall_cap : float, keyword-only
+        Wall time, s, after which a run stops as ``failed: over the wall cap`` (the samples of
+        its finished segments kept).
+    """
+
+    def __init__(self, method, *, wall_cap=math.inf):
+        self.method, self.wall_cap = method, float(wall_cap)
+        self.deadline = math.inf  # perf_counter() time at which the run is stopped
+        self.message = None
+        self._caught = self._warnings = None
+        self._zero_counters()
+
+    def _zero_counters(self):
+        self.rhs_calls = self.event_calls = 0
+        self.totals = {"nfev": 0, "njev": 0, "nlu": 0}
+        self.n_warnings = 0
+
+    def _rhs(self, problem, p):
+        rhs, n = problem.system.rhs, problem.y0.size
+
+        def f(t, y):
+            self.rhs_calls += 1
+            if self.rhs_calls % CLOCK_EVERY == 0 and time.perf_counter() > self.deadline:
+                raise _OverTime
+            out = np.empty(n)
+            rhs(t, y, p, out)
+            return out
+
+        return f
+
+    def _events(self, problem, p):
+        def event(index, g):
+            def fn(t, y):
+                self.event_calls += 1
+                return g(y, p)
+            fn.index, fn.terminal, fn.direction = index, True, -1.0
+            return fn
+
+        return [event(index, g) for index, g in problem.system.watched_events(p)]
+
+    def prepare(self, problem):
+        """Compile (or load) the right-hand side for contiguous and strided states (Radau's
+        finite-difference Jacobian passes strided columns) and the watched events; the wall time, s."""
+        tick = time.perf_counter()
+        p, y0 = problem.p.copy(), problem.y0
+        f = self._rhs(problem, p)
+        f(0.0, y0.copy())
+        f(0.0, np.repeat(y0[:, None], 2, axis=1)[:, 0])
+        for fn in self._events(problem, p):
+            fn(0.0, y0)
+        self._zero_counters()
+        return time.perf_counter() - tick
+
+    def begin(self):
+        self._zero_counters()
+        self.message = None
+        self.deadline = time.perf_counter() + self.wall_cap
+        self._warnings = warnings.catch_warnings(record=True)
+        self._caught = self._warnings.__enter__()
+        warnings.simplefilter("always")
+
+    def end(self):
+        self.deadline = math.inf
+        if self._warnings is not None:
+            self.n_warnings = len(self._caught)
+            self._warnings.__exit__(None, None, None)
+            self._warnings = self._caught = None
+
+    def advance(self, problem, t, y, h, p, k, samples):
+        events = self._events(problem, p)
+        t_eval = np.arange(k, problem.n_samples) * problem.dt
+        try:
+            seg = solve_ivp(self._rhs(problem, p), (t, problem.t_end), y, method=self.method, t_eval=t_eval,
+                            rtol=problem.rtol, atol=problem.atol, events=events)
+        except _OverTime:
+            self.message = "over the wall cap"
+            return FAILED, t, h, k
+        for key in self.totals:
+            self.totals[key] += int(getattr(seg, key))
+        ts, ys = np.asarray(seg.t), np.asarray(seg.y).reshape(y.size, -1)
+        hit = [i for i, te in enumerate(seg.t_events or []) if len(te)]
+        if seg.status == 1:
+            i = hit[0]
+            index = events[i].index
+            t_hit = float(seg.t_events[i][0])
+            if index >= problem.system.n_stop_events:  # a switch: its sample starts the next segment
+                keep = ts < t_hit
+                ts, ys = ts[keep], ys[:, keep]
+            status, t, y[:] = rk.EVENT0 + index, t_hit, seg.y_events[i][0]
+        elif seg.status == 0:
+            status, t = rk.FINISHED, problem.t_end
+            if ts.size:
+                y[:] = ys[:, -1]
+        else:
+            self.message = seg.message
+            status, t = FAILED, float(ts[-1]) if ts.size else t
+        samples[k:k + ts.size] = ys.T
+        return status, t, h, k + ts.size
+
+    def reason(self, status):
+        return f"failed: {self.message}" if status == FAILED else rk.STATUS[status]
+
+    def counters(self):
+        """``rhs_calls`` (finite-difference Jacobian columns included), ``event_calls``, scipy's
+        ``nfev``, ``njev`` and ``nlu`` summed over the segments, and ``warnings``."""
+        return {"rhs_calls": self.rhs_calls, "event_calls": self.event_calls, **self.totals,
+                "warnings": self.n_warnings}
