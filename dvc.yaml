@@ -35,7 +35,6 @@ stages:
         - data/${key}/trajectory.npz
         - data/${key}/run.json
         - pipeline/analysis
-        - pipeline/spectral.py
         - pipeline/physics/linearize.py
         - pipeline/stages/analyze.py
       params:

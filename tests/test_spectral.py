@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.spectral import Track, instantaneous_ratio, track_adaptive, track_frequency
+from pipeline.analysis.spectral import Track, instantaneous_ratio, track_adaptive, track_frequency
 
 FS = 2000.0
 T_END = 15.0

@@ -17,7 +17,7 @@ both come from :mod:`pipeline.physics.linearize` (called by :mod:`.measure`).
 """
 import numpy as np
 
-from .. import spectral
+from . import spectral
 
 FORCED_CYCLES = 8
 START_CYCLES = 4

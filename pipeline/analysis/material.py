@@ -6,7 +6,7 @@ time span the two runs share.
 """
 import numpy as np
 
-from ..spectral import ratio_statistics
+from .spectral import ratio_statistics
 
 
 def material_difference(a, b):

@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import physics
 from ..physics import linearize
-from ..spectral import ratio_statistics
+from .spectral import ratio_statistics
 from .contact import contact_diagnostics, friction_ratio
 from .frequencies import (
     FORCED_BAND, FORCED_CYCLES, START_CYCLES, forced_tracks, on_grid, ratio_by_theta, summary_of_track, window_mean,

@@ -35,7 +35,7 @@ import math
 import numpy as np
 from scipy import signal
 
-from .. import spectral
+from . import spectral
 from ..physics.friction import EXACT, SIGN_LAWS
 from .frequencies import window_mean
 

@@ -108,7 +108,7 @@ def track_check(wav_path, intended_t, intended_hz, *, tolerance_cents=TOLERANCE_
     the file. The file is first decimated to at least 16 x the highest intended frequency.
     Same keys as :func:`pitch_check`.
     """
-    from ..spectral import track_adaptive
+    from ..analysis.spectral import track_adaptive
 
     intended_t = np.asarray(intended_t, dtype=float)
     intended_hz = np.asarray(intended_hz, dtype=float)
