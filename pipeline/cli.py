@@ -162,7 +162,7 @@ def _print_progress(message):
 
 
 def cmd_bench(args):
-    from .bench import run_bench
+    from .studies.bench import run_bench
 
     out = _study_output(args)
     run_bench(out_dir=out, quick=args.quick, repeats=args.repeats, progress=_print_progress)

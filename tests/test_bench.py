@@ -5,7 +5,8 @@ import statistics
 
 import pytest
 
-from pipeline import bench, simulation
+from pipeline import physics, simulation
+from pipeline.studies import bench
 from pipeline.integrate import driver, steppers
 from pipeline.integrate.steppers import ScipyStepper
 
@@ -161,11 +162,11 @@ def test_a_scipy_run_past_its_wall_cap_is_stopped_and_scored_invalid():
     problem = simulation.disk_problem(bench.with_rtol(scene, 1e-6))
     sol = driver.run(problem, stepper)
     assert sol.stop_reason == "failed: over the wall cap" and sol.stats["rhs_calls"] >= steppers.CLOCK_EVERY
-    assert sol.y.shape[1] == bench.P.N_STATE and sol.t_stop < scene.t_end
+    assert sol.y.shape[1] == physics.parameters.N_STATE and sol.t_stop < scene.t_end
     assert stepper.deadline == math.inf  # the next run is not cut short
     pt = bench.first_run_scipy(scene, "RK45", 1e-6, wall_cap=0.2)
     assert pt.row["stop_reason"] == "failed: over the wall cap"
     ref = bench.first_run_ours(scene, 1e-10).signals
-    assert not bench._score(pt.row, pt.signals, ref)["valid"]
+    assert not bench.score(pt.row, pt.signals, ref)["valid"]
 
 

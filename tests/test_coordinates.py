@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pipeline import physics, simulate
-from pipeline.bench import signal_errors
+from pipeline.studies.bench import signal_errors
 from pipeline.physics import parameters as P
 from pipeline.simulation import initial_state
 

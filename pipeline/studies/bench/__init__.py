@@ -1,0 +1,78 @@
+"""Work-precision benchmark: the project's compiled loop against scipy's ``solve_ivp``.
+
+For each benchmark scene, every method is run over a sweep of relative tolerances; each
+run is scored by its **error** against a reference solution and its **cost** (median wall
+time of several runs, and right-hand-side evaluations). The curves error-vs-time and
+error-vs-evaluations are the SciML-style work-precision diagram.
+
+* **Scenes** (:data:`BENCH_SCENES`): the paper's pseudosteady scene (16 s requested; it
+  stops at theta = 1 deg, ~15.23 s), the paper's nonsteady scene (axis spin omega = -1.5,
+  d = [15, 1.5, 0], 16 s), a smooth-friction scene (pseudosteady start, friction width
+  0.1 rad/s, 8 s) and the paper's pseudosteady scene under the exact friction law (scipy
+  then runs the same chain of friction segments: both go through
+  :func:`pipeline.integrate.driver.run`, with another stepper).
+* **Reference**: the project's integrator at rtol :data:`REF_RTOL` (1e-13), checked against
+  scipy's Radau (an independent, implicit method) at tight tolerance on the same right-hand
+  side; the largest difference between the two is the reference's error estimate. Two more
+  checks are recorded: the project's own run at rtol 3e-14 (self-convergence) and scipy's
+  DOP853 at 1e-13 (same tableau, independent implementation).
+* **Project**: :func:`pipeline.simulation.simulate` with ``solver.rtol`` swept, as the scene
+  asks (``ours``: ``solver.method`` auto) and held to DOP853 (``ours_dop853``: what the
+  switch to Rodas5P buys, ``speedup_vs_dop853_only``); time =
+  ``stats["run_s"]`` (the kernel is compiled or loaded before timing), median of ``repeats``
+  runs (more for runs of a few ms, see :meth:`Point.planned_runs`).
+* **scipy**: ``solve_ivp`` with RK45, DOP853, Radau and LSODA
+  (:class:`pipeline.integrate.steppers.ScipyStepper`), driven by the same compiled
+  ``pipeline.physics.rhs`` wrapped as ``f(t, y)`` (allocating its output), the same
+  per-component ``atol`` (:func:`pipeline.simulation.absolute_tolerance`), the same start,
+  outputs at the same sample times (``t_eval``) and the theta_min stop as a terminal event
+  (with the exact law, the switch events too). Radau and LSODA
+  estimate their Jacobians themselves. Time = wall time of the ``solve_ivp`` call, median of
+  up to ``repeats`` runs (fewer for slow runs, see :func:`run_repeats`); RHS evaluations are
+  counted in the wrapper, so they include the Jacobian's finite differences.
+* **Timing order**: each point is run once (and scored), then timed again round-robin over
+  the method's tolerances (:func:`time_rounds`), so its runs are spread over the sweep; and
+  ours (``solver.method`` as the scene asks) runs one more round after each scipy method's
+  sweep, so its median spans the minutes in which scipy was timed (the machine's speed drifts
+  within one process).
+* **Error** of a run: for each of theta, phi', w1 and Fz (recomputed from the sampled states
+  by :func:`pipeline.simulation.sample_signals`), max over the samples both runs hold of
+  |x - x_ref|, divided by max |x_ref|; the run's error is the largest of the four. A run
+  that covers less than :data:`MIN_SPAN` of the reference's samples is marked invalid.
+* **Speedup** at a matched error E: for every method, the cost at error E interpolated
+  log-log along its Pareto front (the runs that are more accurate than every cheaper run);
+  the fastest scipy method's time over ours. ``null`` where a method does not reach E.
+  ``speedup_vs_scipy_min_times`` repeats it with the best instead of the median times (a
+  check against a busy machine; ``machine.load_average_*`` records how busy it was).
+* **Side checks**: ``memory`` (tracemalloc peaks, :func:`memory_check`), ``linearity`` (run
+  time against simulated time, :func:`linearity_check`), ``profile`` (motion vs lift-off
+  check vs loop, :func:`kernel_profile`) and ``compile_s`` (:func:`compile_times`).
+
+:func:`run_bench` (``run.py``) writes ``work_precision.json`` and ``work_precision.png``; it prints
+nothing itself, messages go to the ``progress`` callback.
+
+The package, one job per file: ``plan`` (scenes, methods, tolerance grids, caps), ``runs``
+(the scored runs and the reference), ``scoring`` (errors, Pareto fronts, speed-ups),
+``timing`` (repeats round-robin, medians), ``work_precision`` (one scene's sweep),
+``checks`` (memory, linearity, profile, compile times), ``plots`` and ``run`` (the entry
+point).
+"""
+from .checks import compile_times, kernel_profile, linearity_check, machine_info, memory_check
+from .plan import (BENCH_SCENES, FULL_TOLERANCES, METHODS, OURS, OURS_EXPLICIT, PROJECT_METHODS, QUICK_T_END,
+                   QUICK_TOLERANCES, REF_RTOL, SCIPY_METHODS, bench_scenes, with_rtol)
+from .plots import plot
+from .run import run_bench, side_lines, summary_lines
+from .runs import first_run_ours, first_run_scipy, reference, run_scipy
+from .scoring import (ERROR_SIGNALS, MIN_SPAN, TARGETS, cost_at_error, pareto_front, score, signal_errors, speedups,
+                      target_key)
+from .timing import Point, run_repeats, set_medians, time_rounds
+from .work_precision import bench_scene
+
+__all__ = [
+    "BENCH_SCENES", "ERROR_SIGNALS", "FULL_TOLERANCES", "METHODS", "MIN_SPAN", "OURS", "OURS_EXPLICIT",
+    "PROJECT_METHODS", "QUICK_TOLERANCES", "QUICK_T_END", "REF_RTOL", "SCIPY_METHODS", "TARGETS", "Point",
+    "bench_scene", "bench_scenes", "compile_times", "cost_at_error", "first_run_ours", "first_run_scipy",
+    "kernel_profile", "linearity_check", "machine_info", "memory_check", "pareto_front", "plot", "reference",
+    "run_bench", "run_repeats", "run_scipy", "score", "set_medians", "side_lines", "signal_errors", "speedups",
+    "summary_lines", "target_key", "time_rounds", "with_rtol",
+]

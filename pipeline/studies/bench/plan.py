@@ -1,0 +1,135 @@
+"""The benchmark's plan: its scenes, methods, tolerance grids, caps and reference tolerances."""
+import copy
+import dataclasses
+
+from ...scene import Scene, scene_from_dict
+
+
+PAPER_DISK = {"E": 193e9, "rho": 7860, "nu": 0.30, "R": 0.5, "c": 0.01}
+
+
+_PSEUDOSTEADY_START = {"kind": "pseudosteady", "theta_deg": 20, "b": 0.0, "P": [1.0, 1.0], "phi_deg": 0, "psi_deg": 0}
+
+
+#: The benchmark scenes, as scene dicts (:func:`pipeline.scene.scene_from_dict`).
+BENCH_SCENES = {
+    "pseudosteady": {
+        "disk": PAPER_DISK, "g": 9.81, "dissipation": {"d": [30, 3, 0], "beta": 100},
+        "initial": _PSEUDOSTEADY_START, "t_end": 16.0,
+    },
+    "nonsteady": {
+        "disk": PAPER_DISK, "g": 9.81, "dissipation": {"d": [15, 1.5, 0], "beta": 100},
+        "initial": {"kind": "axis_spin", "theta_deg": 20, "omega": -1.5, "P": [1.0, 1.0], "phi_deg": 0, "psi_deg": 0},
+        "t_end": 16.0,
+    },
+    "smooth": {
+        "disk": PAPER_DISK, "g": 9.81, "dissipation": {"d": [30, 3, 0], "beta": 100},
+        "initial": _PSEUDOSTEADY_START, "t_end": 8.0, "friction": {"sign": "smooth", "width": 0.1},
+    },
+    "pseudosteady_exact": {
+        "disk": PAPER_DISK, "g": 9.81, "dissipation": {"d": [30, 3, 0], "beta": 100},
+        "initial": _PSEUDOSTEADY_START, "t_end": 16.0, "friction": {"sign": "exact"},
+    },
+}
+
+
+#: The project's integrator as the scene asks (``solver.method``, default ``auto``), and the
+#: same loop held to DOP853 (what the automatic switch to Rodas5P buys).
+OURS, OURS_EXPLICIT = "ours", "ours_dop853"
+
+
+PROJECT_METHODS = {OURS: None, OURS_EXPLICIT: "dop853"}
+
+
+SCIPY_METHODS = ("RK45", "DOP853", "Radau", "LSODA")
+
+
+METHODS = tuple(PROJECT_METHODS) + SCIPY_METHODS
+
+
+REF_RTOL = 1e-13            # the project's reference run
+
+
+SELF_CHECK_RTOL = 3e-14     # its self-convergence check
+
+
+DOP853_CHECK_RTOL = 1e-13   # scipy DOP853 check (same tableau, independent code)
+
+
+RADAU_CHECK_RTOL = 1e-12    # scipy Radau check (independent method); ~55 s on the paper's scene
+
+
+QUICK_RADAU_CHECK_RTOL = 1e-11
+
+
+#: Skip a method's remaining (tighter) tolerances once one of its runs took longer, s.
+SCIPY_CAP_S = 30.0
+
+
+QUICK_SCIPY_CAP_S = 10.0
+
+
+#: A single scipy run is stopped after this long, s (it reports ``over the wall cap`` and is
+#: scored on the samples it reached, i.e. invalid): explicit methods on a stiff knee can take
+#: hours.
+SCIPY_RUN_CAP_S = 180.0
+
+
+QUICK_SCIPY_RUN_CAP_S = 30.0
+
+
+QUICK_T_END = 0.5
+
+
+_DECADES = [10.0 ** -k for k in range(3, 13)]            # 1e-3 .. 1e-12
+
+
+_HALF_DECADES = [10.0 ** (-k / 2) for k in range(6, 25)]  # 1e-3, 3.2e-4, ..., 1e-12
+
+
+#: Tolerance grids of the full run (chosen to keep it within ~15 min on 2 cores).
+FULL_TOLERANCES = {
+    OURS: _HALF_DECADES,
+    OURS_EXPLICIT: _DECADES,
+    "RK45": [10.0 ** -k for k in range(3, 11)],     # 1e-3 .. 1e-10 (5th order: slow when tight)
+    "DOP853": _DECADES,
+    "Radau": [10.0 ** -k for k in range(3, 11)],    # 1e-3 .. 1e-10 (1e-10: ~18 s on the paper's scene)
+    "LSODA": [10.0 ** -k for k in range(3, 12)],    # 1e-3 .. 1e-11
+}
+
+
+QUICK_TOLERANCES = {m: [1e-4, 1e-7, 1e-10] for m in METHODS}
+
+
+def bench_scenes(scenes=None, *, quick=False):
+    """The scenes to benchmark, as ``{name: Scene}``.
+
+    ``scenes`` may be None (all of :data:`BENCH_SCENES`), a list of names of
+    :data:`BENCH_SCENES` or of :class:`Scene` objects, or a dict of name to a scene dict
+    or :class:`Scene`. With ``quick``, every scene's ``t_end`` is cut to 0.5 s.
+    """
+    if scenes is None:
+        scenes = list(BENCH_SCENES)
+    if isinstance(scenes, dict):
+        items = list(scenes.items())
+    else:
+        items = []
+        for s in scenes:
+            if isinstance(s, Scene):
+                items.append((s.name, s))
+            elif s in BENCH_SCENES:
+                items.append((s, BENCH_SCENES[s]))
+            else:
+                raise ValueError(f"scenes: unknown benchmark scene {s!r}; choose from {sorted(BENCH_SCENES)}")
+    out = {}
+    for name, s in items:
+        scene = s if isinstance(s, Scene) else scene_from_dict(copy.deepcopy(dict(s)), name=name)
+        if quick:
+            scene = dataclasses.replace(scene, t_end=min(scene.t_end, QUICK_T_END))
+        out[name] = scene
+    return out
+
+
+def with_rtol(scene, rtol):
+    """``scene`` with ``solver.rtol`` replaced."""
+    return dataclasses.replace(scene, solver=dataclasses.replace(scene.solver, rtol=float(rtol)))

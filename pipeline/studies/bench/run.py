@@ -1,0 +1,168 @@
+"""The benchmark's entry point: :func:`run_bench` runs the scenes and the side checks and writes
+the record.
+"""
+import dataclasses
+import time
+from pathlib import Path
+
+from ...io import write_json
+from ...simulation import simulate
+from .checks import _load_average, compile_times, kernel_profile, linearity_check, machine_info, memory_check
+from .plan import FULL_TOLERANCES, METHODS, QUICK_SCIPY_CAP_S, QUICK_SCIPY_RUN_CAP_S, QUICK_TOLERANCES, REF_RTOL, SCIPY_CAP_S, SCIPY_RUN_CAP_S, bench_scenes
+from .plots import plot
+from .scoring import ERROR_SIGNALS, MIN_SPAN, TARGETS, target_key
+from .work_precision import bench_scene
+
+
+def _tolerance_grid(tolerances, quick):
+    base = QUICK_TOLERANCES if quick else FULL_TOLERANCES
+    if tolerances is None:
+        return {m: list(base[m]) for m in METHODS}
+    if isinstance(tolerances, dict):
+        return {m: [float(t) for t in tolerances.get(m, base[m])] for m in METHODS}
+    return {m: [float(t) for t in tolerances] for m in METHODS}
+
+
+def summary_lines(result):
+    """One line per scene: the speedup at each matched error."""
+    lines = []
+    for name, rec in result["scenes"].items():
+        parts = []
+        for key, ratio in rec["speedup_vs_scipy"].items():
+            d = rec["speedup_detail"][key]
+            if ratio is None:
+                why = "ours not reached" if d["ours_s"] is None else "no scipy method reached it"
+                parts.append(f"{key}: n/a ({why})")
+            else:
+                flag = "" if d["bound"] is None else f", {d['bound'].split(' (')[0]}"
+                parts.append(f"{key}: {ratio:.1f}x vs {d['fastest_scipy']}{flag}")
+        gain = ", ".join(f"{k}: {'n/a' if v is None else f'{v:.2f}x'}"
+                         for k, v in rec["speedup_vs_dop853_only"].items())
+        lines.append(f"{name}: speedup at matched error " + "; ".join(parts)
+                     + f" [reference error estimate {rec['reference']['error_estimate']:.1e}]"
+                     + f"; auto vs DOP853 only: {gain}")
+    return lines
+
+
+def side_lines(result):
+    """Compile, memory, linearity and profile results, one line each."""
+    c, m, lin, prof = result["compile_s"], result["memory"], result["linearity"], result["profile"]
+    fmt = lambda v: "n/a" if v is None else f"{v:.2f} s"  # noqa: E731
+    mi = m["integration"]
+    return [
+        f"compile: this process {fmt(c['this_process_s'])}, cold {fmt(c['cold_compile_s'])}, "
+        f"cached load {fmt(c['cached_load_s'])}",
+        f"memory ({m['scene']}, {m['n_samples']} samples, steps x{mi['steps_ratio_tight_vs_loose']:.2f}): "
+        f"integration ours {[round(b / 1e6, 2) for b in mi['ours_peak_bytes']]} MB, scipy DOP853 "
+        f"{[round(b / 1e6, 2) for b in mi['scipy_peak_bytes']]} MB; with signals and checks "
+        f"{[round(b / 1e6, 1) for b in m['outputs']['ours_peak_bytes']]} vs "
+        f"{[round(b / 1e6, 1) for b in m['outputs']['scipy_peak_bytes']]} MB",
+        f"linearity ({lin['scene']}): " + ", ".join(
+            f"t_stop {r['t_stop_s']:.2f} s: {1e3 * r['seconds']:.1f} ms, {r['steps']} steps, {r['us_per_step']:.2f} us/step"
+            for r in lin["rows"]) + f"; exponent time {lin['time_exponent']:.2f}, steps {lin['steps_exponent']:.2f}",
+        f"profile ({prof['scene']}, rtol {prof['rtol']:g}): {prof['us_per_step']:.2f} us/step, "
+        f"{prof['rhs_evals_per_step']:.1f} RHS/step; motion {prof['share']['motion']:.0%} "
+        f"({prof['motion_ns_per_eval']:.0f} ns/eval), lift-off check {prof['share']['liftoff_check']:.0%}, "
+        f"loop {prof['share']['loop']:.0%}"
+        + (f"; scipy DOP853 {prof['scipy_dop853_us_per_step']:.1f} us/step" if "scipy_dop853_us_per_step" in prof else ""),
+    ]
+
+
+def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=5, quick=False, progress=None):
+    """Run the work-precision benchmark; write ``work_precision.json`` and ``.png`` into ``out_dir``.
+
+    Parameters
+    ----------
+    scenes : None, list or dict, optional
+        Scenes to run (see :func:`bench_scenes`); default all of :data:`BENCH_SCENES`.
+    out_dir : str or Path
+        Output folder, created if missing.
+    tolerances : None, list or dict, optional
+        rtol grid for every method (a list) or per method (a dict keyed by ``"ours"`` and
+        the scipy method names); default :data:`FULL_TOLERANCES` (:data:`QUICK_TOLERANCES`
+        with ``quick``).
+    repeats : int
+        Timed runs per configuration (the median is reported; slow runs are
+        repeated less, see :func:`run_repeats`).
+    quick : bool
+        A tiny version for tests: t_end cut to 0.5 s, 3 tolerances, at most 2 repeats,
+        no cold-compile measurement.
+    progress : callable, optional
+        Called with one line of text per step of the benchmark and for the summary.
+
+    Returns
+    -------
+    dict
+        The JSON record.
+    """
+    say = progress or (lambda msg: None)
+    started = time.perf_counter()
+    if quick:
+        repeats = min(repeats, 2)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    chosen = bench_scenes(scenes, quick=quick)
+    grid = _tolerance_grid(tolerances, quick)
+
+    first = simulate(dataclasses.replace(next(iter(chosen.values())), t_end=0.01))  # compile or load, untimed
+    first_call_s = first.stats["compile_s"]
+    say(f"kernel ready (compile or cache load) in {first_call_s:.2f} s")
+
+    result = {
+        "benchmark": "work-precision", "quick": bool(quick), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "machine": machine_info(),
+        "settings": {
+            "repeats": repeats, "tolerances": grid, "error_signals": list(ERROR_SIGNALS),
+            "targets": [target_key(t) for t in TARGETS], "reference_rtol": REF_RTOL,
+            "scipy_cap_s": QUICK_SCIPY_CAP_S if quick else SCIPY_CAP_S,
+            "scipy_run_cap_s": QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S, "min_span": MIN_SPAN,
+            "error": "per signal max_k |x_k - x_ref,k| / max_k |x_ref,k| over the samples both runs hold; "
+                     "the run's error is the max over the signals",
+            "seconds": "ours: median of stats['run_s'] (kernel compiled/loaded before); scipy: median wall time "
+                       "of the solve_ivp call (same compiled RHS, wrapped as f(t, y)); sampling the signals "
+                       "is excluded for both",
+            "rhs_evals": "ours: stats['rhs_evaluations'], including the rhs at each trial point while an "
+                         "event is located (the events read the rates); scipy: calls of f(t, y), including "
+                         "finite-difference Jacobians, its event calls not counted",
+            "speedup": "fastest scipy method's cost at the error over ours, both interpolated log-log along "
+                       "their Pareto fronts; null where a method does not reach the error",
+            "scipy_events": "theta_min (terminal), as the project's stop, and with the exact friction law the "
+                            "switch events of the active terms (one solve_ivp call per segment); the project's "
+                            "lift-off check is not replicated (no benchmark scene lifts off: see each "
+                            "reference's stop_reason)",
+        },
+        "scenes": {},
+    }
+    for name, scene in chosen.items():
+        say(f"{name}: t_end {scene.t_end:g} s")
+        result["scenes"][name] = bench_scene(scene, tolerances=grid, repeats=repeats, quick=quick, progress=progress)
+
+    mem_scene = chosen.get("smooth") or next(iter(chosen.values()))  # scipy's explicit methods finish there
+    say("memory check")
+    result["memory"] = memory_check(mem_scene)
+    lin_scene = chosen.get("smooth") or next(iter(chosen.values()))
+    t_ends = (0.125, 0.25, 0.5) if quick else (4.0, 8.0, 16.0)
+    say("linearity check")
+    result["linearity"] = linearity_check(lin_scene, t_ends=t_ends, repeats=repeats)
+    say("kernel profile")
+    prof_scene = chosen.get("pseudosteady") or next(iter(chosen.values()))
+    result["profile"] = kernel_profile(prof_scene, rounds=3 if quick else 7)
+    dop = [r for r in result["scenes"][prof_scene.name]["methods"].get("DOP853", {}).get("rows", [])
+           if r["tolerance"] == result["profile"]["rtol"]]
+    if dop:  # same algorithm and tolerances: scipy takes (nearly) our steps, see the RHS counts
+        prof = result["profile"]
+        prof["scipy_dop853_rhs_evals"] = dop[0]["rhs_evals"]
+        prof["scipy_dop853_us_per_step"] = 1e6 * dop[0]["seconds_min"] / max(1, prof["steps"])
+        prof["scipy_dop853_ns_per_rhs_eval_total"] = 1e9 * dop[0]["seconds_min"] / max(1, dop[0]["rhs_evals"])
+    say("compile times")
+    result["compile_s"] = compile_times(first_call_s, cold=not quick)
+    result["total_s"] = time.perf_counter() - started
+    result["machine"]["load_average_end"] = _load_average()
+
+    write_json(out_dir / "work_precision.json", result)
+    plot(result, out_dir / "work_precision.png")
+    for line in summary_lines(result) + side_lines(result):
+        say(line)
+    say(f"wrote {out_dir / 'work_precision.json'} and {out_dir / 'work_precision.png'} "
+        f"in {result['total_s']:.0f} s")
+    return result

@@ -1,0 +1,100 @@
+"""The runs that are scored: the project's integrator, scipy's ``solve_ivp`` through the same
+driver, the reference.
+"""
+import dataclasses
+import math
+
+from ...integrate import driver
+from ...integrate.steppers import ScipyStepper
+from ...simulation import disk_problem, simulate, trajectory
+from .plan import DOP853_CHECK_RTOL, QUICK_RADAU_CHECK_RTOL, RADAU_CHECK_RTOL, REF_RTOL, SELF_CHECK_RTOL, with_rtol
+from .scoring import signal_errors
+from .timing import Point
+
+
+def first_run_ours(scene, rtol, *, method=None):
+    """The project's integrator at ``rtol``, run once: a :class:`Point`.
+
+    ``method`` overrides the scene's ``solver.method`` (None keeps it). ``row``:
+    ``tolerance``, ``seconds_all`` (``stats["run_s"]``), ``rhs_evals``, ``steps``,
+    ``rejected_steps``, ``implicit_steps``, ``method_switches``, ``t_stop_s``, ``stop_reason``
+    (and ``segments`` with the exact law).
+    """
+    scene = with_rtol(scene, rtol)
+    if method is not None:
+        scene = dataclasses.replace(scene, solver=dataclasses.replace(scene.solver, method=method))
+    traj = simulate(scene)
+    row = {
+        "tolerance": float(rtol), "seconds_all": [traj.stats["run_s"]],
+        "rhs_evals": traj.stats["rhs_evaluations"], "steps": traj.stats["steps"],
+        "rejected_steps": traj.stats["rejected_steps"], "implicit_steps": traj.stats["implicit_steps"],
+        "method_switches": traj.stats["method_switches"],
+        "t_stop_s": traj.t_stop, "stop_reason": traj.stop_reason,
+    }
+    if scene.friction.sign == "exact":
+        row["segments"] = 1 + sum(traj.stats["friction_segments"].values())
+    return Point(row, traj.signals, lambda: simulate(scene).stats["run_s"], project=True)
+
+
+def run_scipy(scene, method, rtol, *, wall_cap=math.inf):
+    """``solve_ivp(method)`` on ``scene`` at ``rtol``, through the project's driver (the same
+    segments, events and stops as :func:`simulate`): a :class:`pipeline.simulation.Trajectory`.
+
+    A run still going after ``wall_cap`` seconds stops as ``failed: over the wall cap``, the
+    samples of its finished segments kept. ``stats`` holds the stepper's counters
+    (:meth:`pipeline.integrate.steppers.ScipyStepper.counters`) and ``run_s``.
+    """
+    problem = disk_problem(with_rtol(scene, rtol))
+    return trajectory(problem, driver.run(problem, ScipyStepper(method, wall_cap=wall_cap)))
+
+
+def first_run_scipy(scene, method, rtol, *, wall_cap=math.inf):
+    """:func:`run_scipy`, run once: a :class:`Point` (row as :func:`first_run_ours`, with
+    ``rhs_evals`` counting every call of the right-hand side, plus ``nfev``, ``njev``, ``nlu``,
+    and ``warnings`` when there were any)."""
+    traj = run_scipy(scene, method, rtol, wall_cap=wall_cap)
+    st = traj.stats
+    row = {
+        "tolerance": float(rtol), "seconds_all": [st["run_s"]], "rhs_evals": st["rhs_calls"], "nfev": st["nfev"],
+        "njev": st["njev"], "nlu": st["nlu"], "t_stop_s": traj.t_stop, "stop_reason": traj.stop_reason,
+    }
+    if scene.friction.sign == "exact":
+        row["segments"] = 1 + sum(st["friction_segments"].values())
+    if st["warnings"]:
+        row["warnings"] = st["warnings"]
+    return Point(row, traj.signals, lambda: run_scipy(scene, method, rtol, wall_cap=wall_cap).stats["run_s"],
+                 project=False)
+
+
+def reference(scene, *, quick=False, progress=None):
+    """The scene's reference signals and a record of how far they can be trusted."""
+    say = progress or (lambda msg: None)
+    traj = simulate(with_rtol(scene, REF_RTOL))
+    ref = traj.signals
+    info = {
+        "method": "ours", "rtol": REF_RTOL, "seconds": traj.stats["run_s"], "steps": traj.stats["steps"],
+        "rhs_evals": traj.stats["rhs_evaluations"], "t_stop_s": traj.t_stop, "stop_reason": traj.stop_reason,
+        "n_samples": len(ref["t"]),
+    }
+    checks = {}
+    tight = simulate(with_rtol(scene, SELF_CHECK_RTOL)).signals
+    errors, n = signal_errors(tight, ref)
+    checks["self_convergence"] = {"method": "ours", "rtol": SELF_CHECK_RTOL, "errors": errors,
+                                  "error": max(errors.values()), "n_compared": n}
+    for method, rtol in (("DOP853", DOP853_CHECK_RTOL),
+                         ("Radau", QUICK_RADAU_CHECK_RTOL if quick else RADAU_CHECK_RTOL)):
+        check = run_scipy(scene, method, rtol)
+        seconds = check.stats["run_s"]
+        errors, n = signal_errors(check.signals, ref)
+        checks[method] = {"method": f"scipy {method}", "rtol": rtol, "errors": errors, "error": max(errors.values()),
+                          "n_compared": n, "seconds": seconds, "rhs_evals": check.stats["rhs_calls"],
+                          "stop_reason": check.stop_reason, "t_stop_s": check.t_stop}
+        say(f"{scene.name}: reference vs scipy {method} (rtol {rtol:g}): {max(errors.values()):.2g} "
+            f"({seconds:.1f} s)")
+    info["checks"] = checks
+    radau = checks["Radau"]
+    info["error_estimate"] = radau["error"]
+    info["error_estimate_signals"] = radau["errors"]
+    info["error_estimate_method"] = (f"largest relative difference from scipy Radau at rtol {radau['rtol']:g} "
+                                     "(an upper bound: Radau's own error is included)")
+    return ref, info

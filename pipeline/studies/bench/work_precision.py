@@ -1,0 +1,57 @@
+"""One scene's work-precision sweep: every method over its tolerances, scored and timed."""
+from ...simulation import sample_rate
+from .plan import METHODS, OURS, OURS_EXPLICIT, PROJECT_METHODS, QUICK_SCIPY_CAP_S, QUICK_SCIPY_RUN_CAP_S, SCIPY_CAP_S, SCIPY_METHODS, SCIPY_RUN_CAP_S
+from .runs import first_run_ours, first_run_scipy, reference
+from .scoring import TARGETS, cost_at_error, score, speedups, target_key
+from .timing import set_medians, time_rounds
+
+
+def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
+    """Reference, sweeps and speedups of one scene (the scene's JSON record)."""
+    say = progress or (lambda msg: None)
+    ref, ref_info = reference(scene, quick=quick, progress=progress)
+    cap = QUICK_SCIPY_CAP_S if quick else SCIPY_CAP_S
+    run_cap = QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S
+    methods, ours_points = {}, []
+    for method in METHODS:
+        points, skipped, slow = [], [], None
+        for rtol in tolerances[method]:
+            if slow is not None:
+                skipped.append({"tolerance": rtol, "reason": f"previous tolerance took {slow:.1f} s > {cap:g} s"})
+                continue
+            if method in PROJECT_METHODS:
+                pt = first_run_ours(scene, rtol, method=PROJECT_METHODS[method])
+            else:
+                pt = first_run_scipy(scene, method, rtol, wall_cap=run_cap)
+            row = score(pt.row, pt.signals, ref)
+            pt.signals = None  # scored: the timing rounds need only the row
+            if row["seconds_all"][0] > cap:
+                slow = row["seconds_all"][0]
+            points.append(pt)
+            say(f"{scene.name}: {method:6s} rtol {rtol:.1e}: error {row['error']:.2e}, {row['seconds_all'][0]:.4f} s "
+                f"(first run), {row['rhs_evals']} RHS evaluations"
+                f"{'' if row['valid'] else ' (INVALID: ' + row['stop_reason'] + ')'}")
+        time_rounds(points, repeats)
+        say(f"{scene.name}: {method:6s} timed: " + ", ".join(f"{pt.row['tolerance']:.0e} {pt.row['seconds']:.4f} s"
+                                                           for pt in points))
+        if method == OURS:
+            ours_points = points
+        elif method in SCIPY_METHODS:  # one more round of ours, between scipy's sweeps
+            for pt in ours_points:
+                pt.row["seconds_all"].append(pt.again())
+            set_medians(ours_points)
+        methods[method] = {"kind": "project" if method in PROJECT_METHODS else "scipy.integrate.solve_ivp",
+                           "rows": [pt.row for pt in points], "skipped": skipped}
+    ratio, detail = speedups(methods)
+    ratio_min, _ = speedups(methods, "seconds_min")
+    switch_gain = {}
+    for target in TARGETS:
+        ours, explicit = (cost_at_error(methods[m]["rows"], target)[0] for m in (OURS, OURS_EXPLICIT))
+        switch_gain[target_key(target)] = explicit / ours if ours and explicit else None
+    return {
+        "scene": scene.to_dict(), "fs_hz": sample_rate(scene), "n_samples": ref_info["n_samples"],
+        "t_stop_s": ref_info["t_stop_s"], "stop_reason": ref_info["stop_reason"],
+        "reference": ref_info, "methods": methods,
+        "speedup_vs_scipy": ratio, "speedup_detail": detail, "speedup_vs_scipy_min_times": ratio_min,
+        "speedup_vs_dop853_only": switch_gain,
+    }
