@@ -170,7 +170,7 @@ def cmd_bench(args):
 
 
 def cmd_stress(args):
-    from .stress import run_stress
+    from .studies.stress import run_stress
 
     out = _study_output(args)
     summary = run_stress(out_dir=out, quick=args.quick, n_fuzz=args.fuzz, seed=args.seed, progress=_print_progress)

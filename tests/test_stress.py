@@ -4,7 +4,8 @@ import math
 
 import pytest
 
-from pipeline import stress
+from pipeline.report.stress_page import FIGURES
+from pipeline.studies import stress
 from pipeline.physics.friction import DEFAULT_WIDTH
 from pipeline.scene import scene_from_dict
 
@@ -36,7 +37,7 @@ def test_summary_schema_is_complete(quick_stress):
     assert len({r["E"] for r in on_disk["stiffness"]["rows"]}) == 2
     assert set(on_disk["stiffness"]["handover"]) == {"quasistatic", "rigid"}
     assert {r["scene"] for r in on_disk["end_of_motion"]["rows"]} == {"pseudosteady", "soft", "nonsteady"}
-    for name in stress.FIGURES:
+    for name in FIGURES:
         assert (out / name).stat().st_size > 1000, name
         assert f'src="{name}"' in (out / "index.html").read_text()
     assert messages and all(isinstance(m, str) for m in messages)
