@@ -6,13 +6,12 @@ from .scoring import TARGETS
 
 def plot(result, path):
     """Work-precision diagram: error vs time (top) and vs RHS evaluations (bottom), per scene."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
     from matplotlib.ticker import NullFormatter
 
     names = list(result["scenes"])
-    fig, axes = plt.subplots(2, len(names), figsize=(5.2 * len(names), 8.5), squeeze=False)
+    fig = Figure(figsize=(5.2 * len(names), 8.5))
+    axes = fig.subplots(2, len(names), squeeze=False)
     styles = {OURS: ("k", "o", "ours (numba DOP853 + Rodas5P, auto)"),
               OURS_EXPLICIT: ("0.55", "o", "ours, DOP853 only"), "RK45": ("tab:blue", "s", "scipy RK45"),
               "DOP853": ("tab:orange", "^", "scipy DOP853"), "Radau": ("tab:green", "v", "scipy Radau"),
@@ -48,4 +47,3 @@ def plot(result, path):
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)

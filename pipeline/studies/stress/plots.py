@@ -10,23 +10,21 @@ from .stiffness import HANDOVER_ERROR, MODELS
 from .tolerance import REF_RTOL
 
 
-def pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+def new_figure(*args, figsize, **kwargs):
+    """A figure and its axes, apart from pyplot's global state (no backend chosen, nothing to close)."""
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kwargs)
 
 
 def save_figure(fig, path):
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=100)
-    pyplot().close(fig)
 
 
 def plot_friction(section, path):
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = new_figure(figsize=(6.4, 4.4))
     rows = [r for r in section["rows"] if r["per_signal"]]
     for i, name in enumerate(section["signals"]):
         color = f"C{i}"
@@ -46,8 +44,7 @@ def plot_friction(section, path):
 
 
 def plot_tolerance(section, path):
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = new_figure(figsize=(6.4, 4.4))
     rows = section["rows"]
     ax.loglog([r["rtol"] for r in rows], [r["error"] for r in rows], "ko-", lw=2, label="max over signals")
     for name in section["signals"]:
@@ -64,8 +61,7 @@ def plot_tolerance(section, path):
 
 
 def plot_long_run(section, path):
-    plt = pyplot()
-    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, ax = new_figure(2, 1, figsize=(7, 6), sharex=True)
     ser = section["series"]
     ax[0].semilogy(ser["t"], np.maximum(ser["energy_drift"], 1e-18), "k-")
     ax[0].set_ylabel("|E - E0| / E0 (window max)")
@@ -81,8 +77,7 @@ def plot_long_run(section, path):
 
 
 def plot_end_of_motion(section, path):
-    plt = pyplot()
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.6), gridspec_kw={"width_ratios": [1.3, 1]})
+    fig, ax = new_figure(1, 2, figsize=(12, 4.6), gridspec_kw={"width_ratios": [1.3, 1]})
     longest = {}
     for r in section["rows"]:          # the runs of a scene agree until each stops: draw the longest
         if r["scene"] not in longest or r["t_stop"] > longest[r["scene"]]["t_stop"]:
@@ -115,8 +110,7 @@ def plot_end_of_motion(section, path):
 
 
 def plot_stiffness(section, path):
-    plt = pyplot()
-    fig, ax = plt.subplots(1, 3, figsize=(15, 4.6))
+    fig, ax = new_figure(1, 3, figsize=(15, 4.6))
     paper_width = section["widths"][0]
     for model in MODELS:
         rows = [r for r in section["rows"] if r["model"] == model and r["width"] == paper_width]
@@ -146,8 +140,7 @@ def plot_stiffness(section, path):
 
 
 def plot_fuzz(summary, records, path):
-    plt = pyplot()
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.4))
+    fig, ax = new_figure(1, 2, figsize=(12, 4.4))
     labels = ["finished"] + [f"stopped: {k}" for k in sorted(summary["stopped"])] + ["rejected", "crashes", "nonfinite"]
     counts = ([summary["finished"]] + [summary["stopped"][k] for k in sorted(summary["stopped"])]
               + [summary["rejected"], summary["crashes"], summary["nonfinite"]])
