@@ -101,8 +101,7 @@ median relative error of 4.7e-4 (max 5.4e-4; bias +1.8e-3 Hz, the curvature term
 ``f'' sigma_t^2 / 2``; 4 cycles per window bring it to 1.1e-4), the tone in
 ``[50, 150]`` comes out at 80.3 Hz - 0.0008 Hz (scatter 0.031 Hz per frame, amplitude
 2.00e-7), and :func:`track_frequency` on ``[1, 30]`` Hz picks a 4.8 s window and
-follows the chirp to 1.3e-3 (median). Runtime: 15 s at 2000 Hz, ~0.05 s per track;
-15 s at 100 kHz, 2 s for :func:`track_adaptive` and 1 s for :func:`track_frequency`.
+follows the chirp to 1.3e-3 (median).
 """
 from __future__ import annotations
 

@@ -29,11 +29,8 @@ nothing and is compiled without numba's runtime (``_nrt=False``); its helpers be
 ``inline="always"``, and so are the disk's dynamics within ``rhs``. Otherwise every array that
 passes a call or an inlined argument is counted in and out of numba's runtime (atomic operations
 that its pruning pass leaves in branching code, numba/numba#2350), which cost more than the
-arithmetic: on the paper's pseudosteady scene at rtol 1e-7 (the same 8,863 steps; best of 15 runs)
-the loop took 0.0405 s with plain calls, 0.0362 s with the helpers and the dynamics inlined, and
-0.0265 s with the loop proper without the runtime as well (0.0286 s without the helpers inlined,
-0.0283 s without the dynamics). ``rhs`` and ``events`` keep the runtime: copies compiled without
-it took as long (0.0263 s against 0.0264 s).
+arithmetic (``docs/numerics.md``, "The compiled loop", has the measurements). ``rhs`` and
+``events`` keep the runtime: compiled without it they take as long.
 
 Contract of the bound functions (compiled with numba). They are called from code compiled
 without numba's runtime: one compiled ``inline="always"`` must not allocate, and none may return

@@ -56,7 +56,7 @@ SELF_CHECK_RTOL = 3e-14     # its self-convergence check
 DOP853_CHECK_RTOL = 1e-13   # scipy DOP853 check (same tableau, independent code)
 
 
-RADAU_CHECK_RTOL = 1e-12    # scipy Radau check (independent method); ~55 s on the paper's scene
+RADAU_CHECK_RTOL = 1e-12    # scipy Radau check (independent method; the slowest run of the benchmark)
 
 
 QUICK_RADAU_CHECK_RTOL = 1e-11
@@ -93,7 +93,7 @@ FULL_TOLERANCES = {
     OURS_EXPLICIT: _DECADES,
     "RK45": [10.0 ** -k for k in range(3, 11)],     # 1e-3 .. 1e-10 (5th order: slow when tight)
     "DOP853": _DECADES,
-    "Radau": [10.0 ** -k for k in range(3, 11)],    # 1e-3 .. 1e-10 (1e-10: ~18 s on the paper's scene)
+    "Radau": [10.0 ** -k for k in range(3, 11)],    # 1e-3 .. 1e-10 (slow when tight)
     "LSODA": [10.0 ** -k for k in range(3, 12)],    # 1e-3 .. 1e-11
 }
 

@@ -40,8 +40,7 @@ def time_rounds(points, repeats):
 
     Round k runs each point that still wants a k-th run, so the runs of one point are spread
     over the whole sweep: a slow spell of the machine lands on one run of many points, not on
-    all the runs of one (the medians of back-to-back repeats moved the paper's 1e-6 ratio from
-    28x to 17x between two runs of the benchmark).
+    all the runs of one (medians of back-to-back repeats move with the machine's slow spells).
     """
     wanted = [pt.planned_runs(repeats) for pt in points]
     for k in range(1, max(wanted, default=1)):
