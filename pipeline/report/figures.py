@@ -2,22 +2,21 @@
 the frequency-ratio track, the contact diagnostics and the energy budget.
 
 Every function takes arrays and returns a :class:`matplotlib.figure.Figure`; nothing here
-reads or writes files (see :mod:`pipeline.stages.report`).
+reads or writes files (see :mod:`pipeline.stages.report`). The figures are made without pyplot,
+so that no backend is chosen for the process and none is left holding them: ``Figure.savefig``
+draws with Agg for a PNG.
 """
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from scipy import signal  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
+from scipy import signal
 
 WIDE = (9.0, 3.2)
 TALL = (9.0, 4.2)
 
 
 def _axes(title, xlabel, ylabel, size=WIDE):
-    fig, ax = plt.subplots(figsize=size, layout="constrained")
+    fig = Figure(figsize=size, layout="constrained")
+    ax = fig.subplots()
     ax.set(title=title, xlabel=xlabel, ylabel=ylabel)
     ax.grid(alpha=0.3)
     return fig, ax
@@ -65,7 +64,8 @@ def spectrogram(x, fs, *, title, fmax, overlays=(), window_s=None, zoom_hz=None)
                                      nfft=max(4 * window, 1024), detrend="linear", scaling="spectrum")
     db = 10 * np.log10(power + 1e-300)
     panels = [(fmax, "full band")] + ([(zoom_hz, "forced band")] if zoom_hz else [])
-    fig, axes = plt.subplots(len(panels), 1, figsize=(9.0, 3.6 * len(panels)), layout="constrained", squeeze=False)
+    fig = Figure(figsize=(9.0, 3.6 * len(panels)), layout="constrained")
+    axes = fig.subplots(len(panels), 1, squeeze=False)
     for ax, (top_hz, label) in zip(axes[:, 0], panels):
         keep = f <= top_hz
         top = float(np.max(db[keep])) if keep.any() else 0.0
@@ -91,7 +91,8 @@ def ratio_track(t, tracks, *, title):
 
 def contact_diagnostics(t, ratio, fz_t, fz, *, mu, slip_onset, liftoff_s, min_normal):
     """|F_t|/Fz against each mu with the slip onsets, and Fz with its minimum / lift-off."""
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9.0, 5.5), sharex=True, layout="constrained")
+    fig = Figure(figsize=(9.0, 5.5), layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True)
     top.plot(t, ratio, lw=0.6, label="|F_t| / Fz (friction rolling needs)")
     for m in mu:
         line = top.axhline(m, ls="--", lw=0.8)
@@ -116,7 +117,8 @@ def contact_diagnostics(t, ratio, fz_t, fz, *, mu, slip_onset, liftoff_s, min_no
 
 def energy_budget(t, energy, dissipated):
     """E(t), the dissipated work W(t), and the closure error E + W - E(0)."""
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9.0, 5.0), sharex=True, layout="constrained")
+    fig = Figure(figsize=(9.0, 5.0), layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True)
     top.plot(t, energy, label="E = T + V_g + V_e")
     top.plot(t, dissipated, label="W dissipated")
     top.plot(t, energy + dissipated, "k--", lw=0.8, label="E + W")

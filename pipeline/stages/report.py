@@ -54,7 +54,6 @@ def planned_figures(run_dir):
 def _save(fig, path):
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=90)
-    figures.plt.close(fig)
 
 
 def _draw(name, s, record, tracks, summary, run_dir):
