@@ -1,57 +1,164 @@
-"""Point numba's on-disk cache for this package's kernels at a folder keyed by its source.
+"""The package's compiled kernels, cached on disk in folders keyed by the sources they compile.
 
-Numba invalidates a cached function only when *its own* file changes, not when a
-function it calls from another module does. Keying the folder by a hash of every
-module of the package makes any change to the package start a fresh cache, so a stale
-kernel can never be loaded. The folder applies only while the package's compiled
-modules are imported (numba fixes a kernel's cache location when it is decorated), so
-other libraries' kernels (librosa's) keep numba's own cache. ``NUMBA_CACHE_DIR``, when
-set, wins.
+Numba invalidates a cached function only when *its own* file changes, not when a function
+it calls from another module does. :func:`kernel` compiles as ``numba.njit`` does and caches
+in ``<root>/numba-<numba version>-<digest>/<module>/``, the digest taken over the package
+modules the kernel can reach through imports (:func:`kernel_sources`): an edit of any of them
+starts a fresh folder, so a stale kernel is never loaded, and an edit of any other module (the
+report's HTML) leaves the kernels as they are. Decorating changes nothing: numba's
+configuration is left alone, and a folder is created when a kernel is first saved in it.
 
-Every edit or upgrade of the package so starts a new folder (about 1.5 MB); :func:`prune`
-keeps the :data:`KEEP_FOLDERS` most recently used of them and removes the rest.
+The root (:func:`cache_root`) is ``euler-disk`` under numba's cache folder when one is set
+(``NUMBA_CACHE_DIR``), else under ``$XDG_CACHE_HOME`` (``~/.cache``). Every edit so starts new
+folders; :func:`prune`, which the command line calls, keeps the :data:`KEEP_FOLDERS` most
+recently used.
 """
 import contextlib
-import functools
-import hashlib
 import os
 import shutil
 from pathlib import Path
 
 import numba
+from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
+from numba.core.dispatcher import Dispatcher
+
+from . import _sources
+
+#: Cache folders kept by :func:`prune` (most recently used first). An edit starts a new folder
+#: for each group of kernels that reaches the edited module, one to four of them.
+KEEP_FOLDERS = 24
 
 
-@functools.lru_cache(maxsize=1)
-def source_digest():
-    """SHA-1 (hex) of every module of the package, names and bytes: it changes with any edit."""
-    package = Path(__file__).resolve().parent
-    digest = hashlib.sha1()
-    for path in sorted(package.rglob("*.py")):
-        digest.update(path.relative_to(package).as_posix().encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()
+def cache_root():
+    """``euler-disk`` under ``NUMBA_CACHE_DIR`` when set, else under ``$XDG_CACHE_HOME`` (``~/.cache``)."""
+    base = numba.config.CACHE_DIR or os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "euler-disk"
 
 
-def folder():
-    """``<cache home>/euler-disk/numba-<numba version>-<hash of the package source>``."""
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "euler-disk" / f"numba-{numba.__version__}-{source_digest()[:16]}"
+def folder(digest):
+    """The cache folder of kernels whose sources have ``digest``: ``<root>/numba-<version>-<digest>``."""
+    return cache_root() / f"numba-{numba.__version__}-{digest[:16]}"
 
 
-#: Cache folders of other package versions kept beside the current one (most recently used first).
-KEEP_FOLDERS = 8
+def kernel_sources(py_func):
+    """The package modules whose closures (:func:`pipeline._sources.package_closure`) key ``py_func``'s cache.
+
+    Its own module and the modules of the functions it can call by global name (a sorted
+    tuple). The latter add to the closure only when a function's globals were assembled from
+    several modules (:func:`pipeline.integrate.rk.specialize`); an ordinary module's are its imports.
+    """
+    names = {py_func.__module__}
+    for value in py_func.__globals__.values():
+        names.add(getattr(getattr(value, "py_func", value), "__module__", None))
+    return tuple(sorted(names & _sources.package_modules()))
 
 
-def prune(current, *, keep=KEEP_FOLDERS):
-    """Mark ``current`` as used and remove all but the ``keep`` most recently used other folders.
+class _Locator(_CacheLocator):
+    """Numba's cache locator for a kernel: the folder of its sources' digest, that digest as its stamp."""
+
+    def __init__(self, py_func, py_file):
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._stamp = _sources.closure_digest(*kernel_sources(py_func))
+        self._path = folder(self._stamp) / py_func.__module__
+
+    def get_cache_path(self):
+        return str(self._path)
+
+    def get_source_stamp(self):
+        return self._stamp
+
+    def get_disambiguator(self):
+        return str(self._lineno)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        # Numba's own locators create their folder here, at decoration; numba creates this one
+        # before it saves the first kernel (ensure_cache_path).
+        return cls(py_func, py_file)
+
+
+class _Impl(CompileResultCacheImpl):
+    _locator_classes = [_Locator]
+
+
+class _Cache(FunctionCache):
+    """Numba's function cache with :class:`_Locator`; loading and saving mark its folder used."""
+
+    _impl_class = _Impl
+
+    def _mark_used(self):
+        with contextlib.suppress(OSError):
+            os.utime(Path(self.cache_path).parent)  # :func:`prune` keeps the most recently used
+
+    def load_overload(self, sig, target_context):
+        loaded = super().load_overload(sig, target_context)
+        if loaded is not None:
+            self._mark_used()
+        return loaded
+
+    def save_overload(self, sig, data):
+        # A cache that cannot be written (read-only, full) costs a compile per run, not the run.
+        with contextlib.suppress(OSError):
+            super().save_overload(sig, data)
+            self._mark_used()
+
+
+def kernel(func=None, /, **options):
+    """``numba.njit(**options)``, cached on disk in the folder of the kernel's sources.
+
+    Used as ``@kernel`` or ``@kernel(inline="always")``.
 
     Parameters
     ----------
-    current : pathlib.Path
-        The cache folder in use (:func:`folder`); it is never removed.
+    func : function
+        A function of this package.
+    **options
+        Options of ``numba.njit`` (``cache`` excepted: the kernel is always cached).
+
+    Returns
+    -------
+    numba.core.registry.CPUDispatcher
+        Compiled on first call, or loaded from the cache (the function itself when numba's JIT
+        is disabled).
+    """
+    if func is None:
+        return lambda func: kernel(func, **options)
+    dispatcher = numba.njit(**options)(func)
+    if isinstance(dispatcher, Dispatcher):
+        dispatcher._cache = _Cache(func)  # what ``cache=True`` does (enable_caching), with our locator
+    return dispatcher
+
+
+@contextlib.contextmanager
+def package_cache():
+    """Within the block, numba's own ``cache=True`` caches in the folder of the whole package's digest.
+
+    For kernels decorated with ``numba.njit(cache=True)`` rather than :func:`kernel` (the
+    benchmark's); it sets ``numba.config.CACHE_DIR`` for the block, which :func:`kernel`
+    never does. Yields the folder; ``NUMBA_CACHE_DIR``, when set, is left in place and yielded.
+    """
+    if numba.config.CACHE_DIR:
+        yield Path(numba.config.CACHE_DIR)
+        return
+    previous = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = str(folder(_sources.closure_digest(*sorted(_sources.package_modules()))))
+    try:
+        yield Path(numba.config.CACHE_DIR)
+    finally:
+        numba.config.CACHE_DIR = previous
+
+
+def prune(root, *, keep=KEEP_FOLDERS):
+    """Remove all but the ``keep`` most recently used ``numba-*`` folders in ``root``.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The cache root (:func:`cache_root`); anything in it not named ``numba-*`` is left alone.
     keep : int, keyword-only
-        Number of other ``numba-*`` folders beside it to keep, chosen by last use
-        (modification time, which :func:`package_cache` refreshes on every import).
+        Number of folders to keep, chosen by last use: their modification time, which loading a
+        kernel from a folder and saving one into it refresh.
 
     Returns
     -------
@@ -59,9 +166,6 @@ def prune(current, *, keep=KEEP_FOLDERS):
         The folders removed. A folder that cannot be read or removed (another process, a
         read-only cache) is left as it is.
     """
-    with contextlib.suppress(OSError):
-        os.utime(current)
-
     def last_use(path):
         try:
             return path.stat().st_mtime
@@ -69,29 +173,13 @@ def prune(current, *, keep=KEEP_FOLDERS):
             return float("inf")  # vanished or unreadable: leave it alone
 
     try:
-        others = [p for p in current.parent.glob("numba-*") if p.is_dir() and p != current]
+        folders = [path for path in Path(root).glob("numba-*") if path.is_dir()]
     except OSError:
         return []
-    others.sort(key=last_use, reverse=True)
+    folders.sort(key=last_use, reverse=True)
     removed = []
-    for path in others[keep:]:
+    for path in folders[keep:]:
         shutil.rmtree(path, ignore_errors=True)
         if not path.exists():
             removed.append(path)
     return removed
-
-
-@contextlib.contextmanager
-def package_cache():
-    """Within the block, kernels decorated with ``cache=True`` are cached in :func:`folder`."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        yield Path(os.environ["NUMBA_CACHE_DIR"])
-        return
-    current = folder()
-    prune(current)
-    previous = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = str(current)
-    try:
-        yield Path(numba.config.CACHE_DIR)
-    finally:
-        numba.config.CACHE_DIR = previous

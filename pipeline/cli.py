@@ -9,6 +9,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from . import _numba_cache
 from .io import read_json
 from .scene import SceneError, load_scene, scene_names
 from . import stages
@@ -361,6 +362,7 @@ def build_parser():
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    _numba_cache.prune(_numba_cache.cache_root())  # the cache folders of edits long gone
     with warnings.catch_warnings():
         warnings.simplefilter("always")
         warnings.showwarning = lambda message, *_, **__: print(f"warning: {message}", file=sys.stderr)

@@ -1,10 +1,11 @@
 """Dense LU factorization with partial pivoting, small and allocation-free, for the
 Rosenbrock stages (n ~ 10: a LAPACK call per stage would cost more than the arithmetic)."""
-import numba
 import numpy as np
 
+from .._numba_cache import kernel
 
-@numba.njit(cache=True, inline="always")
+
+@kernel(inline="always")
 def lu_factor(W, piv):
     """Factor ``W`` (n, n) in place as P W = L U; ``piv`` (n,) receives the row swaps.
 
@@ -37,7 +38,7 @@ def lu_factor(W, piv):
     return True
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def lu_solve(W, piv, b):
     """Solve ``W x = b`` in place in ``b`` with the factors of :func:`lu_factor`."""
     n = W.shape[0]
@@ -57,7 +58,7 @@ def lu_solve(W, piv, b):
         b[i] = acc / W[i, i]
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def factor_shifted(J, active, shift, W, piv):
     """Factor ``shift I - J`` on the states the rates depend on, for :func:`solve_shifted`.
 
@@ -92,7 +93,7 @@ def factor_shifted(J, active, shift, W, piv):
     return lu_factor(W, piv)
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def solve_shifted(W, piv, J, active, passive, shift, b, x_active):
     """Solve ``(shift I - J) x = b`` in place in ``b`` with the factors of :func:`factor_shifted`.
 

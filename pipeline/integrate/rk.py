@@ -19,9 +19,9 @@ exponent -1/8) is unchanged, and no step is ever larger than it would propose.
 
 The loop knows nothing about disks. It is written once, as two templates whose
 right-hand side ``rhs(t, y, p, dydt)`` and event function ``events(t, y, dydt, p, g)``
-are free names; :func:`compile_loop` binds them (:func:`specialize`) and compiles both with
-``numba.njit(cache=True)``. (Numba cannot cache a function that receives a
-compiled function as an argument, so composition happens at bind time.)
+are free names; :func:`compile_loop` binds them (:func:`specialize`) and compiles both as
+cached kernels (:func:`pipeline._numba_cache.kernel`). (Numba cannot cache a function that
+receives a compiled function as an argument, so composition happens at bind time.)
 
 The loop proper does no reference counting. :func:`adaptive_loop` checks the arrays' shapes,
 allocates the work arrays and hands them to :func:`advance`, the loop proper, which allocates
@@ -61,10 +61,9 @@ import hashlib
 import inspect
 import types
 
-import numba
 import numpy as np
 
-from .._numba_cache import package_cache
+from .._numba_cache import kernel
 from .linalg import factor_shifted, solve_shifted
 from .tableaus import (A, B, C, D, E3, E5, N_STAGES, N_STAGES_EXTENDED, RA, RC, RH, RODAS_ALPHA, RODAS_GAMMA,
                        RODAS_ORDER, RODAS_STAGES)
@@ -113,7 +112,7 @@ EVENT_RESOLUTION = 1e-14
 EVENT_ITERATIONS = 100
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def no_difference_limit(j, y, p):
     """The default ``difference_limit``: none (the usual sqrt(eps) x max(|y_j|, atol_j) holds)."""
     return np.inf
@@ -129,7 +128,7 @@ jacobian_columns = np.zeros(0, dtype=np.int64)
 difference_limit = no_difference_limit
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def error_norm(K, h, y, y_new, rtol, atol):
     """RMS error of the DOP853 step with the combined 5th/3rd-order estimate.
 
@@ -163,7 +162,7 @@ def error_norm(K, h, y, y_new, rtol, atol):
     return abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * n)
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def stage_state(K, weights, s, h, y, out):
     """``out = y + h * sum_{j < s} weights[j] K[j]``: a stage's input or the step's result."""
     for i in range(y.shape[0]):
@@ -173,7 +172,7 @@ def stage_state(K, weights, s, h, y, out):
         out[i] = y[i] + h * acc
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def rms_error(e, y, y_new, rtol, atol):
     """RMS of the error estimate ``e`` (n,) over the per-component tolerance."""
     n = y.shape[0]
@@ -184,7 +183,7 @@ def rms_error(e, y, y_new, rtol, atol):
     return np.sqrt(acc / n)
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def rodas_dense_coefficients(U, y_old, y_new, F):
     """Fill ``F`` (shape (7, n)) with the 4th-order interpolant of a Rodas5P step.
 
@@ -207,7 +206,7 @@ def rodas_dense_coefficients(U, y_old, y_new, F):
             F[r, i] = 0.0
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def dense_coefficients(K, h, y_old, y_new, F):
     """Fill ``F`` (shape (7, n)) with the DOP853 interpolant of a step; needs K[0:N_STAGES_EXTENDED]."""
     n = y_old.shape[0]
@@ -225,7 +224,7 @@ def dense_coefficients(K, h, y_old, y_new, F):
             F[3 + r, i] = h * acc
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def interpolate(F, y_old, x, out):
     """Evaluate the dense output at ``x`` = (t - t_old) / h in [0, 1] into ``out``."""
     n = y_old.shape[0]
@@ -240,7 +239,7 @@ def interpolate(F, y_old, x, out):
         out[i] = acc + y_old[i]
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def event_trial(lo, hi, g_lo, g_hi, bisect):
     """The next point in (lo, hi) at which to evaluate an event with g(lo) = g_lo > 0 >= g(hi) = g_hi.
 
@@ -256,7 +255,7 @@ def event_trial(lo, hi, g_lo, g_hi, bisect):
     return 0.5 * (lo + hi)
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def rodas_stage_input(U, s, y, out):
     """``out = y + sum_{j < s} RA[s, j] U[j]``: the state at which Rodas5P stage ``s`` evaluates f."""
     for i in range(y.shape[0]):
@@ -266,7 +265,7 @@ def rodas_stage_input(U, s, y, out):
         out[i] = y[i] + acc
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def rodas_stage_rhs(U, s, h, f, out):
     """``out = f + sum_{j < s} (RC[s, j] / h) U[j]``: right-hand side of stage ``s``'s linear solve."""
     for i in range(f.shape[0]):
@@ -276,7 +275,7 @@ def rodas_stage_rhs(U, s, h, f, out):
         out[i] = f[i] + acc / h
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def stiffness_ratio(f_a, f_b, y_a, y_b):
     """||f_a - f_b|| / ||y_a - y_b||: Hairer's estimate of |lambda| from two nearby states, 1/s."""
     num = 0.0
@@ -287,7 +286,7 @@ def stiffness_ratio(f_a, f_b, y_a, y_b):
     return np.sqrt(num / den) if den > 0.0 else 0.0
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def spectral_radius(J, v, w, iterations):
     """Estimate the largest |eigenvalue| of ``J`` by power iteration; ``v``, ``w`` are scratch.
 
@@ -319,7 +318,7 @@ def spectral_radius(J, v, w, iterations):
     return rho
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def all_finite(y):
     for v in y:
         if not np.isfinite(v):
@@ -327,14 +326,14 @@ def all_finite(y):
     return True
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def copy_into(src, dst):
     """``dst[:] = src`` for 1-d arrays, as a loop (a slice assignment needs numba's runtime)."""
     for i in range(src.shape[0]):
         dst[i] = src[i]
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def passive_states(active, n):
     """The states of ``range(n)`` not in ``active``, ascending (int64 array)."""
     is_active = np.zeros(n, dtype=np.bool_)
@@ -662,13 +661,12 @@ def compile_loop(name, **bindings):
     numba.core.registry.CPUDispatcher
         ``loop(t, y, h, t_end, p, rtol, atol, dt_out, k_out, Y, max_steps, stats, carry)``, as
         documented in :func:`adaptive_loop`. Its loop proper, :func:`advance`, is compiled
-        without numba's runtime (the module's docstring). Both are cached in the package's
-        cache folder (:func:`pipeline._numba_cache.package_cache`), so that an edit of the
-        package, helpers included, never loads a stale loop.
+        without numba's runtime (the module's docstring). Both are cached in the folder of
+        this module's sources and the bound functions' (:func:`pipeline._numba_cache.kernel`),
+        so that an edit of either, helpers included, never loads a stale loop.
     """
-    with package_cache():
-        core = specialize(advance, f"{name}_advance", nrt=False, **bindings)
-        return specialize(adaptive_loop, name, advance_compiled=core, **bindings)
+    core = specialize(advance, f"{name}_advance", nrt=False, **bindings)
+    return specialize(adaptive_loop, name, advance_compiled=core, **bindings)
 
 
 def specialize(template, name, *, nrt=True, **bindings):
@@ -684,7 +682,8 @@ def specialize(template, name, *, nrt=True, **bindings):
         bindings and ``nrt``, because numba's own key is the template's file and bytecode: a
         binding with an edited source, another module, qualified name or closure, or with
         another value gets a new entry. (Functions that a bound function calls are not in the
-        digest; :func:`compile_loop` caches in a folder keyed by the package's source.)
+        digest; the cache folder is keyed by the sources of the modules of the bound functions,
+        :func:`pipeline._numba_cache.kernel_sources`.)
     nrt : bool, keyword-only
         Compile with numba's runtime (reference-counted arrays; needed to allocate one).
     **bindings
@@ -709,7 +708,7 @@ def specialize(template, name, *, nrt=True, **bindings):
     fn = types.FunctionType(code, scope, name, template.__defaults__)
     fn.__qualname__ = name
     fn.__doc__ = template.__doc__
-    return numba.njit(cache=True, _nrt=nrt)(fn)
+    return kernel(fn, _nrt=nrt)
 
 
 def binding_identity(value):

@@ -26,9 +26,9 @@ knees are handled by the Jacobian's difference increments instead
 """
 import math
 
-import numba
 import numpy as np
 
+from .._numba_cache import kernel
 from .friction import SATURATION, SMOOTH
 from .parameters import KNEE, SIGN_WIDTH, THETADOT
 
@@ -47,7 +47,7 @@ def knee_offset(sign_law, width, d1, g, radius):
     return KNEE_SPREAD * math.sqrt(max(g, 0.0) / radius)
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def knee_stretch(u, thetadot, p):
     """du / dtheta' = 1 + (c / w) sech^2(theta' / w) at ``thetadot`` = :func:`knee_rate` (``u``), rad/s.
 
@@ -61,7 +61,7 @@ def knee_stretch(u, thetadot, p):
     return 1.0 + (c / p[SIGN_WIDTH]) * (1.0 - t * t)
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def knee_rate(u, p):
     """theta' (rad/s) from its knee coordinate ``u``: the root of theta' + c tanh(theta' / w) = u.
 
@@ -115,7 +115,7 @@ def knee_rate(u, p):
     return math.copysign(x * w, u)
 
 
-@numba.njit(cache=True)
+@kernel
 def _rates_from_knee(Y, p):
     for i in range(Y.shape[0]):
         Y[i, THETADOT] = knee_rate(Y[i, THETADOT], p)

@@ -23,9 +23,9 @@ from the centre-of-mass balance ``F = m a_G + m g e_z`` (newtons).
 """
 import math
 
-import numba
 import numpy as np
 
+from .._numba_cache import kernel
 from .coordinates import knee_rate, knee_stretch
 from .friction import EXACT, smooth_sign
 from .kinematics import add, angular_velocity, cross, dot, frame, scale
@@ -36,7 +36,7 @@ from .parameters import (
 )
 
 
-@numba.njit(cache=True)
+@kernel
 def motion(y, p):
     """Accelerations, centre velocity, reaction force and dissipated power at state ``y``.
 
@@ -46,13 +46,13 @@ def motion(y, p):
     return udot, velocity, force, power
 
 
-@numba.njit(cache=True)
+@kernel
 def holding_ratio(y, p):
     """Exact friction law, theta' sticking: the d1 moment needed to hold it, over d1 (0 otherwise)."""
     return dynamics(y, p)[4]
 
 
-@numba.njit(cache=True)
+@kernel
 def dynamics(y, p):
     """Accelerations, centre velocity, reaction force, dissipated power and the d1 holding ratio.
 
@@ -70,7 +70,7 @@ def dynamics(y, p):
     return dynamics_at(y, y[THETADOT], p)
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def dynamics_at(y, thetadot, p):
     """:func:`dynamics` with theta' given apart from the state.
 
@@ -178,7 +178,7 @@ def dynamics_at(y, thetadot, p):
     return (ddphi, ddth, ddpsi, ddw), velocity, force, power, hold
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def centre_arm_rate(r, st, ct, w1):
     """(dyg, dzg), m: the theta-derivative of the mass centre seen from P in the frame turned
     back by phi, where the centre sits at (0, R cos(theta) - w1 sin(theta) / 2,
@@ -186,14 +186,14 @@ def centre_arm_rate(r, st, ct, w1):
     return -(r * st + 0.5 * ct * w1), r * ct - 0.5 * st * w1
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def vertical_reaction(m, g, st, ct, dyg, dzg, dth, dw, ddth, ddw):
     """Fz = m (a_G . e_z + g), N, from theta' (rad/s), w1' (m/s), their rates and
     :func:`centre_arm_rate`: the vertical component of the reaction force on the disk at P."""
     return m * (g + ddth * dzg + dth * dth * dyg + 0.5 * ct * ddw - st * dth * dw)
 
 
-@numba.njit(cache=True)
+@kernel
 def normal_force(y, dydt, p):
     """The normal reaction Fz (N) at integrator state ``y`` from its rates ``dydt`` (:func:`rhs`).
 
@@ -212,7 +212,7 @@ def normal_force(y, dydt, p):
     return vertical_reaction(p[MASS], p[GRAVITY], st, ct, dyg, dzg, dth, dw, ddth, ddw)
 
 
-@numba.njit(cache=True)
+@kernel
 def rhs(t, y, p, dydt):
     """dy/dt of the integrator state, whose THETADOT slot holds theta''s knee coordinate u
     (:mod:`.coordinates`: u' = theta'' du/dtheta'); ``t`` is unused (autonomous).
@@ -235,7 +235,7 @@ def rhs(t, y, p, dydt):
     dydt[DISSIPATED] = power
 
 
-@numba.njit(cache=True)
+@kernel
 def events(t, y, dydt, p, g):
     """Event functions of the integrator state ``y`` with rates ``dydt`` (see :func:`rhs`); each
     ends a segment when it falls from > 0 to <= 0.
@@ -252,7 +252,7 @@ def events(t, y, dydt, p, g):
         g[2 + i] = friction_switch(y, p, i, hold)
 
 
-@numba.njit(cache=True)
+@kernel
 def friction_switch(y, p, i, hold):
     """Event value of friction term ``i`` (0: d1 about a1, 1: a2, 2: a3) under the exact law.
 
@@ -282,7 +282,7 @@ KNEE_DIFFERENCE = 1e-3
 KNEE_REACH = 1e3
 
 
-@numba.njit(cache=True)
+@kernel
 def difference_limit(j, y, p):
     """Largest finite-difference increment of state ``j`` that resolves the friction knees.
 
@@ -321,7 +321,7 @@ EVENT_NAMES = ("theta_min", "liftoff", "switch_theta", "switch_a2", "switch_a3")
 STOP_EVENTS = 2
 
 
-@numba.njit(cache=True)
+@kernel
 def mechanical_energy(y, p):
     """E = T + V_g + V_e at state ``y``, J."""
     m, radius, g = p[MASS], p[RADIUS], p[GRAVITY]
@@ -336,7 +336,7 @@ def mechanical_energy(y, p):
     return kinetic + m * g * (z1 + 0.5 * w1 * n[2]) + 0.5 * p[STIFFNESS] * w1 * w1
 
 
-@numba.njit(cache=True)
+@kernel
 def quasistatic_bending(y, p, force):
     """w1 at its static equilibrium under the contact force, m (the quasistatic model).
 
@@ -349,7 +349,7 @@ def quasistatic_bending(y, p, force):
     return -0.5 * dot(n, force) / (p[STIFFNESS] - p[MASS] / 12.0 * dot(om_x_n, om_x_n))
 
 
-@numba.njit(cache=True)
+@kernel
 def observe(Y, p):
     """Reaction force, energy and centre velocity along sampled states.
 

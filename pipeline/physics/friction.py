@@ -21,7 +21,8 @@ sticks come and go), so the smooth law is the better conditioned reference for w
 """
 import math
 
-import numba
+from .._numba_cache import kernel
+
 
 SIGN_LAWS = ("smooth", "exact")
 SMOOTH, EXACT = range(2)
@@ -30,7 +31,7 @@ DEFAULT_WIDTH = 1e-7  # rad/s
 SATURATION = 20.0
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def smooth_sign(x, width):
     """tanh(x / width): sgn(x) regularised over ``width`` (same units as ``x``).
 

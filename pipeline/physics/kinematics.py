@@ -13,31 +13,32 @@ The angular velocity is ``omega = phi' e_z + theta' a1 + psi' n``.
 """
 import math
 
-import numba
 import numpy as np
 
+from .._numba_cache import kernel
 
-@numba.njit(cache=True, inline="always")
+
+@kernel(inline="always")
 def add(a, b):
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def scale(s, a):
     return (s * a[0], s * a[1], s * a[2])
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@numba.njit(cache=True)
+@kernel
 def frame(phi, theta, radius):
     """Return ``(a1, a2, n, rho)`` for the angles phi, theta (rad) and radius R (m)."""
     sp, cp = math.sin(phi), math.cos(phi)
@@ -70,7 +71,7 @@ def contact_path(x1, y1, phi, theta, radius):
     return x1 + radius * ct * np.sin(phi), y1 - radius * ct * np.cos(phi)
 
 
-@numba.njit(cache=True)
+@kernel
 def angular_velocity(a1, n, phidot, thetadot, psidot):
     """omega = phi' e_z + theta' a1 + psi' n, rad/s."""
     return (thetadot * a1[0] + psidot * n[0], thetadot * a1[1] + psidot * n[1], phidot + psidot * n[2])
