@@ -1,17 +1,25 @@
 # simulate -> analyze -> render -> report per scene of params.yaml, then the index page with the
 # material comparisons. Each stage calls the euler-disk CLI only and depends on exactly the scene keys it
 # reads (pipeline/stages/common.py: STAGE_KEYS), so an analysis setting reruns analyze and report,
-# nothing upstream. `euler-disk run` does the same without DVC.
+# nothing upstream. `euler-disk run` does the same without DVC. A stage's code deps are the modules its
+# module (pipeline/stages/<stage>.py) reaches through imports, the same that euler-disk run's input digest
+# reads (pipeline/_sources.py); tests/test_dvc.py checks them and prints the list when they disagree.
 stages:
   simulate:
     foreach: ${scenes}
     do:
       cmd: euler-disk simulate ${key} -o data/${key} -q
       deps:
-        - pipeline/physics
+        - pipeline/__init__.py
+        - pipeline/_numba_cache.py
+        - pipeline/_sources.py
         - pipeline/integrate
-        - pipeline/simulation.py
+        - pipeline/io.py
+        - pipeline/physics
         - pipeline/scene.py
+        - pipeline/simulation.py
+        - pipeline/stages/__init__.py
+        - pipeline/stages/common.py
         - pipeline/stages/simulate.py
       params:
         - scenes.${key}.model
@@ -34,10 +42,30 @@ stages:
       deps:
         - data/${key}/trajectory.npz
         - data/${key}/run.json
-        - pipeline/analysis
-        - pipeline/spectral.py
+        - pipeline/__init__.py
+        - pipeline/_numba_cache.py
+        - pipeline/_sources.py
+        - pipeline/analysis/__init__.py
+        - pipeline/analysis/contact.py
+        - pipeline/analysis/frequencies.py
+        - pipeline/analysis/measure.py
+        - pipeline/analysis/natural.py
+        - pipeline/analysis/rise.py
+        - pipeline/integrate
+        - pipeline/io.py
+        - pipeline/physics/__init__.py
+        - pipeline/physics/coordinates.py
+        - pipeline/physics/dynamics.py
+        - pipeline/physics/friction.py
+        - pipeline/physics/initial.py
+        - pipeline/physics/kinematics.py
         - pipeline/physics/linearize.py
+        - pipeline/physics/parameters.py
+        - pipeline/scene.py
+        - pipeline/spectral.py
+        - pipeline/stages/__init__.py
         - pipeline/stages/analyze.py
+        - pipeline/stages/common.py
       params:
         - scenes.${key}.mu
         - scenes.${key}.analysis
@@ -60,7 +88,31 @@ stages:
         - data/${key}/run.json
         - data/${key}/analysis.npz
         - data/${key}/analysis.json
+        - pipeline/__init__.py
+        - pipeline/_numba_cache.py
+        - pipeline/_sources.py
+        - pipeline/analysis/__init__.py
+        - pipeline/analysis/contact.py
+        - pipeline/analysis/frequencies.py
+        - pipeline/analysis/measure.py
+        - pipeline/analysis/natural.py
+        - pipeline/analysis/rise.py
         - pipeline/audio
+        - pipeline/integrate
+        - pipeline/io.py
+        - pipeline/physics/__init__.py
+        - pipeline/physics/coordinates.py
+        - pipeline/physics/dynamics.py
+        - pipeline/physics/friction.py
+        - pipeline/physics/initial.py
+        - pipeline/physics/kinematics.py
+        - pipeline/physics/linearize.py
+        - pipeline/physics/parameters.py
+        - pipeline/scene.py
+        - pipeline/spectral.py
+        - pipeline/stages/__init__.py
+        - pipeline/stages/analyze.py
+        - pipeline/stages/common.py
         - pipeline/stages/render.py
       params:
         - scenes.${key}.audio
@@ -78,10 +130,32 @@ stages:
         - data/${key}/analysis.json
         - data/${key}/audio
         - data/${key}/audio.json
-        - pipeline/report/figures.py
+        - pipeline/__init__.py
+        - pipeline/_numba_cache.py
+        - pipeline/_sources.py
+        - pipeline/analysis/__init__.py
+        - pipeline/analysis/contact.py
         - pipeline/analysis/frequencies.py
+        - pipeline/analysis/measure.py
         - pipeline/analysis/natural.py
+        - pipeline/analysis/rise.py
+        - pipeline/integrate
+        - pipeline/io.py
+        - pipeline/physics/__init__.py
+        - pipeline/physics/coordinates.py
+        - pipeline/physics/dynamics.py
+        - pipeline/physics/friction.py
+        - pipeline/physics/initial.py
         - pipeline/physics/kinematics.py
+        - pipeline/physics/linearize.py
+        - pipeline/physics/parameters.py
+        - pipeline/report/__init__.py
+        - pipeline/report/figures.py
+        - pipeline/scene.py
+        - pipeline/spectral.py
+        - pipeline/stages/__init__.py
+        - pipeline/stages/analyze.py
+        - pipeline/stages/common.py
         - pipeline/stages/report.py
       outs:
         - reports/${key}
@@ -89,12 +163,32 @@ stages:
     cmd: euler-disk report --index-only
     deps:
       - data
-      - pipeline/report/html.py
-      - pipeline/report/claims.py
-      - pipeline/analysis/material.py
+      - pipeline/__init__.py
+      - pipeline/_numba_cache.py
+      - pipeline/_sources.py
+      - pipeline/analysis
+      - pipeline/integrate
+      - pipeline/io.py
+      - pipeline/physics/__init__.py
+      - pipeline/physics/coordinates.py
+      - pipeline/physics/dynamics.py
+      - pipeline/physics/friction.py
+      - pipeline/physics/initial.py
       - pipeline/physics/kinematics.py
-      - pipeline/stages/index.py
+      - pipeline/physics/linearize.py
+      - pipeline/physics/parameters.py
+      - pipeline/report/__init__.py
+      - pipeline/report/claims.py
+      - pipeline/report/figures.py
+      - pipeline/report/html.py
+      - pipeline/scene.py
+      - pipeline/spectral.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/analyze.py
+      - pipeline/stages/common.py
       - pipeline/stages/compare.py
+      - pipeline/stages/index.py
+      - pipeline/stages/report.py
     outs:
       - reports/index.html
       - reports/compare

@@ -68,7 +68,7 @@ def test_an_edited_package_source_makes_earlier_runs_stale(monkeypatch):
     scene = make_scene()
     before = common.simulation_digest(scene, 2000.0)
     assert common.simulation_digest(scene, 2000.0) == before
-    monkeypatch.setattr(common, "source_digest", lambda: "0" * 40)  # as after an edit of any module
+    monkeypatch.setattr(common, "closure_digest", lambda *names: "0" * 40)  # as after an edit of a module it runs
     assert common.simulation_digest(scene, 2000.0) != before
 
 

@@ -9,7 +9,9 @@ from pathlib import Path
 import pytest
 import yaml
 
+from pipeline import _sources
 from pipeline.scene import PAPER_SCENE
+from pipeline.stages.common import stage_module
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -59,6 +61,36 @@ def test_the_frequency_plots_cover_every_shipped_scene():
         (props,) = plot.values()
         assert {Path(f).parent.name for f in props["y"]} == scenes
         assert all(Path(f).name == "tracks.csv" and set(cols) <= set(PLOT_COLUMNS) for f, cols in props["y"].items())
+
+
+def code_deps(stage):
+    """The files of the closure of ``stage``'s module, a folder for a package wholly in it (sorted)."""
+    files = _sources.module_files(_sources.PACKAGE_DIR)
+    needed = {files[name].relative_to(REPO).as_posix() for name in _sources.package_closure(stage_module(stage))}
+    entries = set(needed)
+    for folder in {path.rpartition("/")[0] for path in needed}:
+        inside = {p.relative_to(REPO).as_posix() for p in (REPO / folder).rglob("*.py")}
+        if folder != "pipeline" and inside <= needed:
+            entries = (entries - inside) | {folder}
+    return sorted(entries)
+
+
+def expand(entries):
+    """The modules that dvc.yaml's code entries name: a folder's .py files, a file itself."""
+    paths = set()
+    for entry in entries:
+        path = REPO / entry
+        paths.update(path.rglob("*.py") if path.is_dir() else [path])
+    return {path.relative_to(REPO).as_posix() for path in paths}
+
+
+def test_each_stage_depends_on_the_code_its_module_imports():
+    """dvc.yaml's code deps are the import closure of the stage's module, which euler-disk run's digest reads."""
+    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    for name, stage in stages.items():
+        deps = [dep for dep in stage.get("do", stage)["deps"] if dep.startswith("pipeline")]
+        expected = code_deps(name)
+        assert expand(deps) == expand(expected), f"dvc.yaml stage {name}: its code deps should be {expected}"
 
 
 def test_repro_builds_everything_then_does_nothing(repo):

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._numba_cache import source_digest
+from .._sources import closure_digest
 from ..io import read_json
 
 #: The scene keys each stage reads; ``dvc.yaml`` lists the same under each stage's params,
@@ -45,14 +45,27 @@ def stage_params(scene_dict, stage):
     return {key: scene_dict.get(key) for key in STAGE_KEYS[stage]}
 
 
+def stage_module(stage):
+    """The dotted name of the module of ``stage`` (``"simulate"`` -> ``pipeline.stages.simulate``)."""
+    return f"{__package__}.{stage}"
+
+
+def code_digest(stage):
+    """Digest of the code ``stage`` runs: the modules its module reaches through imports.
+
+    :mod:`pipeline._sources` reads them; ``dvc.yaml`` lists the same files as the stage's code deps.
+    """
+    return closure_digest(stage_module(stage))
+
+
 def stage_digest(scene_dict, stage, *, upstream="", **extra):
     """Digest of what a stage's outputs depend on: its scene keys, its upstream digest, the code.
 
-    The code is the package version and a digest of the package's source, so an edited
-    kernel or stage never leaves an earlier run looking up to date.
+    The code is the package version and :func:`code_digest`, so an edit of a module the stage
+    runs never leaves an earlier run looking up to date, and an edit of any other leaves it be.
     """
     blob = json.dumps({"stage": stage, "params": stage_params(scene_dict, stage), "upstream": upstream,
-                       "extra": extra, "version": package_version(), "source": source_digest()}, sort_keys=True)
+                       "extra": extra, "version": package_version(), "source": code_digest(stage)}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
