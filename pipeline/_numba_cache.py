@@ -31,7 +31,8 @@ KEEP_FOLDERS = 24
 
 def cache_root():
     """``euler-disk`` under ``NUMBA_CACHE_DIR`` when set, else under ``$XDG_CACHE_HOME`` (``~/.cache``)."""
-    base = numba.config.CACHE_DIR or os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    # The environment, not numba.config: :func:`package_cache` points the latter into this root.
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
     return Path(base) / "euler-disk"
 
 
@@ -138,7 +139,7 @@ def package_cache():
     benchmark's); it sets ``numba.config.CACHE_DIR`` for the block, which :func:`kernel`
     never does. Yields the folder; ``NUMBA_CACHE_DIR``, when set, is left in place and yielded.
     """
-    if numba.config.CACHE_DIR:
+    if os.environ.get("NUMBA_CACHE_DIR"):
         yield Path(numba.config.CACHE_DIR)
         return
     previous = numba.config.CACHE_DIR

@@ -41,12 +41,12 @@ def test_prune_within_the_limit_removes_nothing(tmp_path):
 
 
 def test_the_root_is_under_the_user_cache_unless_numba_cache_dir_is_set(monkeypatch, tmp_path):
-    monkeypatch.setattr(numba.config, "CACHE_DIR", "")
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert _numba_cache.cache_root() == tmp_path / "xdg" / "euler-disk"
     path = _numba_cache.folder("ab" * 20)
     assert path.parent == tmp_path / "xdg" / "euler-disk" and path.name == f"numba-{numba.__version__}-{'ab' * 8}"
-    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "mine"))  # NUMBA_CACHE_DIR wins
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))  # wins
     assert _numba_cache.cache_root() == tmp_path / "mine" / "euler-disk"
 
 
