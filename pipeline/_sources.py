@@ -133,17 +133,19 @@ def files_digest(files, names):
 
 
 # This package as it was imported, each module read at most once per process.
-_FILES = functools.lru_cache(maxsize=1)(lambda: module_files(PACKAGE_DIR))
+@functools.lru_cache(maxsize=1)
+def _files():
+    return module_files(PACKAGE_DIR)
 
 
 @functools.lru_cache(maxsize=None)
 def _imports(name):
-    return direct_imports(name, _FILES()[name], _FILES())
+    return direct_imports(name, _files()[name], _files())
 
 
 def package_modules():
     """Dotted names of this package's modules (a frozenset)."""
-    return frozenset(_FILES())
+    return frozenset(_files())
 
 
 def package_closure(*names):
@@ -154,4 +156,4 @@ def package_closure(*names):
 @functools.lru_cache(maxsize=None)
 def closure_digest(*names):
     """Digest (:func:`files_digest`) of the closure of the modules ``names`` of this package."""
-    return files_digest(_FILES(), package_closure(*names))
+    return files_digest(_files(), package_closure(*names))

@@ -362,7 +362,7 @@ def build_parser():
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    _numba_cache.prune(_numba_cache.cache_root())  # the cache folders of edits long gone
+    _numba_cache.prune(_numba_cache.cache_root())  # kernels' cache folders beyond the most recently used
     with warnings.catch_warnings():
         warnings.simplefilter("always")
         warnings.showwarning = lambda message, *_, **__: print(f"warning: {message}", file=sys.stderr)
