@@ -17,7 +17,7 @@ import numpy as np
 import scipy
 
 from ... import physics
-from ..._numba_cache import package_cache
+from ..._numba_cache import kernel
 from ...integrate import driver, rk
 from ...integrate.steppers import CompiledStepper, ScipyStepper
 from ...physics import parameters as P
@@ -110,29 +110,28 @@ def linearity_check(scene, *, t_ends=(4.0, 8.0, 16.0), repeats=5):
             "note": "exponent 1 = cost linear in simulated time; us_per_step constant = cost linear in steps"}
 
 
-# The profile's kernels are cached with the package's own (a folder keyed by the package
-# source), so a changed ``motion`` can never be loaded stale into them.
-with package_cache():
-    @numba.njit(cache=True)
-    def _rhs_motion_twice(t, y, p, dydt):
-        """:func:`pipeline.physics.rhs` with the dynamics evaluated once more (every extra result
-        kept alive, the output unchanged): its extra run time over the real kernel is the
-        in-situ cost of the dynamics times the evaluations. (The dynamics are inlined: an unused
-        result would be optimized away, and with it the work that only it needs.)"""
-        udot, velocity, force, power, hold = _dynamics_at(y, physics.knee_rate(y[P.THETADOT], p), p)
-        physics.rhs(t, y, p, dydt)
-        dydt[P.DISSIPATED] += 0.0 * (sum(udot) + sum(velocity) + sum(force) + power + hold)
+@kernel
+def _rhs_motion_twice(t, y, p, dydt):
+    """:func:`pipeline.physics.rhs` with the dynamics evaluated once more (every extra result
+    kept alive, the output unchanged): its extra run time over the real kernel is the
+    in-situ cost of the dynamics times the evaluations. (The dynamics are inlined: an unused
+    result would be optimized away, and with it the work that only it needs.)"""
+    udot, velocity, force, power, hold = _dynamics_at(y, physics.knee_rate(y[P.THETADOT], p), p)
+    physics.rhs(t, y, p, dydt)
+    dydt[P.DISSIPATED] += 0.0 * (sum(udot) + sum(velocity) + sum(force) + power + hold)
 
-    @numba.njit(cache=True)
-    def _theta_event_only(t, y, dydt, p, g):
-        """The stop on theta alone: :func:`pipeline.physics.events` without the lift-off check
-        (no friction switch either: the profile's scene has the smooth law)."""
-        g[0] = y[P.THETA] - p[P.THETA_MIN]
-        for i in range(1, g.shape[0]):
-            g[i] = 1.0
 
-    _LOOP_MOTION_TWICE = rk.compile_loop("bench_motion_twice", **{**DISK_BINDINGS, "rhs": _rhs_motion_twice})
-    _LOOP_NO_LIFTOFF = rk.compile_loop("bench_no_liftoff", **{**DISK_BINDINGS, "events": _theta_event_only})
+@kernel
+def _theta_event_only(t, y, dydt, p, g):
+    """The stop on theta alone: :func:`pipeline.physics.events` without the lift-off check
+    (no friction switch either: the profile's scene has the smooth law)."""
+    g[0] = y[P.THETA] - p[P.THETA_MIN]
+    for i in range(1, g.shape[0]):
+        g[i] = 1.0
+
+
+_LOOP_MOTION_TWICE = rk.compile_loop("bench_motion_twice", **{**DISK_BINDINGS, "rhs": _rhs_motion_twice})
+_LOOP_NO_LIFTOFF = rk.compile_loop("bench_no_liftoff", **{**DISK_BINDINGS, "events": _theta_event_only})
 
 
 def _drive(loop, scene):
