@@ -1,0 +1,241 @@
+"""The scene schema: one frozen pydantic model per block, all SI.
+
+A scene is :class:`Scene`: the disk (:class:`Disk`), its dissipation
+(:class:`Dissipation`), how the run starts (one of :data:`InitialStart`, chosen by
+``kind``), the treatment of sgn() (:class:`Friction`), the integrator
+(:class:`Solver`), and the free-form ``analysis`` and ``audio`` settings the later
+stages read. Each field's description is the fix shown when its value is wrong; each
+default is written here once.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import Field, TypeAdapter, field_validator, model_validator
+
+from ..integrate.rk import METHODS as SOLVER_METHODS
+from ..physics.friction import DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH, SIGN_LAWS
+from ..physics.initial import rolling_velocity
+from ..physics.parameters import MODELS
+from .errors import invalid, show
+from .types import Block, Free, Real, Whole, field, vector
+from .walk import tag
+
+__all__ = [
+    "DEFAULT_SIGN_WIDTH", "INITIAL_KINDS", "MODELS", "SIGN_LAWS", "THICK_DISK_RATIO",
+    "AxisSpinStart", "Disk", "Dissipation", "Friction", "Initial", "InitialStart", "PseudosteadyStart",
+    "Scene", "Solver", "Start", "StateStart",
+]
+
+THICK_DISK_RATIO = 0.1      # c/R above which the thin-plate model is questionable
+Z1_TOLERANCE = 1e-9         # |z1 - R sin(theta)| allowed in a 'state' start, in units of R
+VELOCITY_TOLERANCE = 1e-6   # rolling mismatch allowed in a 'state' start, in units of R max|rate|
+
+Positive = Annotated[Real, Field(gt=0)]
+NonNegative = Annotated[Real, Field(ge=0)]
+
+
+def _choices(values) -> str:
+    return ", ".join(repr(v) for v in values)
+
+
+class Disk(Block):
+    """Material and geometry: E (Pa), rho (kg/m^3), nu (-), R (m), c (thickness, m)."""
+
+    E: Real = field("give Young's modulus in Pa, e.g. 193e9", gt=0)
+    rho: Real = field("give the density in kg/m^3, e.g. 7860", gt=0)
+    nu: Real = field("give Poisson's ratio, strictly between -1 and 0.5, e.g. 0.30", gt=-1, lt=0.5)
+    R: Real = field("give the disk radius in m, e.g. 0.5", gt=0)
+    c: Real = field("give the disk thickness in m, e.g. 0.01", gt=0)
+
+    @property
+    def mass(self) -> float:
+        """m = rho c pi R^2, kg."""
+        return self.rho * self.c * math.pi * self.R ** 2
+
+    @property
+    def stiffness(self) -> float:
+        """K_w = 2 pi E c^3 / (3 (1 - nu) R^2), N/m (Eq. 7)."""
+        return 2.0 * math.pi * self.E * self.c ** 3 / (3.0 * (1.0 - self.nu) * self.R ** 2)
+
+    @property
+    def k(self) -> float:
+        """k = sqrt(E nu / (rho c R)), 1/s: the paper's time scale (Eq. 20).
+
+        Defined only for nu > 0 (38383 1/s for the paper's steel disk).
+        """
+        arg = self.E * self.nu / (self.rho * self.c * self.R)
+        if not arg > 0.0:
+            raise ValueError(f"k = sqrt(E nu / (rho c R)) is undefined for nu = {self.nu!r} <= 0")
+        return math.sqrt(arg)
+
+
+class Dissipation(Block):
+    """Dissipative moments d = (d1, d2, d3) in N m (Eq. 11) and structural damping beta, kg/s."""
+
+    d: vector(3, NonNegative) = field("give three dissipative moments [d1, d2, d3] >= 0 in N m, e.g. [30, 3, 0]")
+    beta: NonNegative = field("give the structural damping >= 0 in kg/s, e.g. 100")
+
+
+# ------------------------------------------------------------------------ the start
+
+
+class Start(Block):
+    """How a run starts; :data:`InitialStart` is one of its kinds.
+
+    A field that another kind uses reads as None (``state.theta_deg is None``).
+    """
+
+    kind: str
+
+    def __getattr__(self, name: str) -> Any:
+        if name in START_FIELDS:
+            return None
+        return super().__getattr__(name)
+
+
+class _Tilted(Start):
+    """The fields of a start given by angles: the tilt, the contact point and phi, psi."""
+
+    theta_deg: Real = field("give the initial tilt in degrees, strictly between 0 and 90, e.g. 20",
+                            gt=0, lt=90, rule="strictly between 0 and 90")
+    P: vector(2) = field("give the initial contact point on the floor as [x, y] in m, e.g. [1, 1]", (0.0, 0.0))
+    phi_deg: Real = field("give the precession angle phi in degrees, e.g. 0", 0.0)
+    psi_deg: Real = field("give the spin angle psi in degrees, e.g. 0", 0.0)
+
+
+class PseudosteadyStart(_Tilted):
+    """The pseudosteady motion at tilt theta_deg with parameter b (m), contact point P (m)."""
+
+    kind: Literal["pseudosteady"]
+    b: Real = field("give the pseudosteady parameter b in m, e.g. 0", 0.0)
+
+
+class AxisSpinStart(_Tilted):
+    """A spin omega (rad/s) about the axis from the contact point P to the centre."""
+
+    kind: Literal["axis_spin"]
+    omega: Real = field("give the non-zero spin rate about the axis from P to the centre in rad/s, e.g. -1.5")
+
+    @field_validator("omega")
+    @classmethod
+    def _spins(cls, omega: float) -> float:
+        if omega == 0.0:
+            raise invalid(f"must be non-zero, got {show(omega)}")
+        return omega
+
+
+class StateStart(Start):
+    """A full state: q = (x1, y1, z1, phi, theta, psi, w1) and qdot, SI and radians."""
+
+    kind: Literal["state"]
+    q: vector(7) = field("give 7 numbers [x1, y1, z1, phi, theta, psi, w1] in m and rad")
+    qdot: vector(7) = field("give 7 rates [x1', y1', z1', phi', theta', psi', w1'] in m/s and rad/s")
+
+    @model_validator(mode="after")
+    def _tilted(self) -> StateStart:
+        theta = self.q[4]
+        if not 0.0 < theta < math.pi / 2:
+            raise invalid(f"theta must be in (0, pi/2) rad, got {show(theta)}",
+                          fix="give the tilt in radians, e.g. 0.349 for 20 degrees", path="q[4]")
+        return self
+
+
+#: How a run starts: one of the kinds, chosen by its ``kind`` key.
+InitialStart = Annotated[Union[PseudosteadyStart, AxisSpinStart, StateStart], Field(discriminator="kind")]
+_START = TypeAdapter(InitialStart)
+_KINDS = (PseudosteadyStart, AxisSpinStart, StateStart)
+INITIAL_KINDS = tuple(tag(m, "kind") for m in _KINDS)
+START_FIELDS = frozenset(name for m in _KINDS for name in m.model_fields)
+
+
+def Initial(**fields: Any) -> Start:  # noqa: N802 -- stands for the union of the start kinds
+    """The start of the kind ``fields["kind"]`` (a :class:`PseudosteadyStart`, ...), validated.
+
+    Raises pydantic's ``ValidationError`` on bad fields.
+    """
+    return _START.validate_python(fields)
+
+
+# ------------------------------------------------------------------------- the rest
+
+
+class Friction(Block):
+    """Treatment of sgn() in Eq. (11): a law in SIGN_LAWS and its width (rad/s)."""
+
+    sign: Literal[SIGN_LAWS] = field(f"give one of {_choices(SIGN_LAWS)}", "smooth")
+    width: Positive = field(f"give the sgn() regularisation width in rad/s, > 0, e.g. {DEFAULT_SIGN_WIDTH:g}",
+                            DEFAULT_SIGN_WIDTH)
+
+
+class Solver(Block):
+    """Integrator settings: rtol, fs (Hz; None = chosen from the disk), stop angle (deg), step cap,
+    and the method (``auto``: DOP853, switching to Rodas5P where the motion is stiff)."""
+
+    rtol: Real = field("give a relative tolerance in (0, 1e-2], e.g. 1e-10", 1e-10, gt=0, le=1e-2,
+                       rule="in (0, 1e-2]")
+    fs: Positive | None = field("give the sample rate in Hz (> 0), or null to choose it from the disk", None)
+    theta_min_deg: Real = field("give the stop angle in degrees, in [0, 90), e.g. 1", 1.0, ge=0, lt=90)
+    max_steps: Whole = field("give a positive whole number of steps, e.g. 20000000", 20_000_000, gt=0,
+                             rule="positive")
+    method: Literal[tuple(SOLVER_METHODS)] = field("choose auto, dop853 or rodas5p", "auto")
+
+
+class Scene(Block):
+    """One fully resolved, validated scene (all SI).
+
+    ``analysis`` and ``audio`` are free-form plain data, kept for the later stages
+    (which validate them: :func:`pipeline.stages.analyze.requested_analyses`,
+    :class:`pipeline.audio.settings.Audio`).
+    """
+
+    name: str = field("give the scene's name as a string (it must match the scene's key)", min_length=1)
+    model: Literal[MODELS] = field(f"give one of {_choices(MODELS)}", "flexible")
+    disk: Disk = field("give a mapping with E (Pa), rho (kg/m^3), nu, R (m), c (m)")
+    g: Positive = field("give the gravitational acceleration in m/s^2, e.g. 9.81", 9.81)
+    dissipation: Dissipation = field("give a mapping with d: [d1, d2, d3] (N m) and beta (kg/s)")
+    initial: InitialStart = field("give a mapping with kind (pseudosteady, axis_spin or state) "
+                                  "and the fields it needs")
+    t_end: Positive = field("give the simulated time in s, > 0, e.g. 16")
+    friction: Friction = field("give a mapping with sign and width", Friction())
+    solver: Solver = field("give a mapping with rtol, fs, theta_min_deg, max_steps, method", Solver())
+    mu: vector(None, Positive) = field("give a list of friction coefficients > 0, e.g. [0.2, 0.3, 0.5]",
+                                       (0.2, 0.3, 0.5))
+    analysis: Free = field("give a mapping or a list of plain data (or leave it out)", None)
+    audio: Free = field("give a mapping or a list of plain data (or leave it out)", None)
+
+    @model_validator(mode="after")
+    def _start_fits_the_disk(self) -> Scene:
+        """The start must be possible on this disk: b above its bound, a state on the floor and rolling."""
+        start, R = self.initial, self.disk.R
+        if start.kind == "pseudosteady":
+            bound = -R * math.cos(math.radians(start.theta_deg)) / 6.0
+            if not start.b > bound:
+                raise invalid(f"must be > -R cos(theta)/6 = {bound:.6g} m (R = {R:g} m, theta_deg = "
+                              f"{start.theta_deg:g}) for a pseudosteady start, got {show(start.b)}",
+                              fix="raise b above that bound (e.g. 0)", path="initial.b")
+        elif start.kind == "state":
+            q, qdot = start.q, start.qdot
+            z1 = R * math.sin(q[4])
+            if abs(q[2] - z1) > Z1_TOLERANCE * R:
+                raise invalid(f"z1 = {q[2]!r} m breaks the contact constraint z1 = R sin(theta)",
+                              fix=f"set q[2] to {z1!r} (R = {R!r} m, theta = q[4] = {q[4]!r} rad)",
+                              path="initial.q[2]")
+            velocity = rolling_velocity(q[3], q[4], qdot[3:6], R)
+            mismatch = max(abs(a - b) for a, b in zip(qdot[:3], velocity))
+            if mismatch > VELOCITY_TOLERANCE * (R * max(abs(r) for r in qdot[3:6]) + 1e-300):
+                raise invalid(f"x1', y1', z1' = {list(qdot[:3])} m/s break the rolling constraint",
+                              fix=f"set them to {[float(v) for v in velocity]} (r1' = rho x omega)",
+                              path="initial.qdot[0:3]")
+        return self
+
+    @model_validator(mode="after")
+    def _thin(self) -> Scene:
+        """Warn (UserWarning) for a thick disk, c/R > THICK_DISK_RATIO."""
+        ratio = self.disk.c / self.disk.R
+        if ratio > THICK_DISK_RATIO:
+            warnings.warn(f"scene {self.name!r}: disk.c: c/R = {ratio:.3g} > {THICK_DISK_RATIO:g} is a thick "
+                          "disk; the thin-plate bending model (Eq. 7) may not hold", UserWarning, stacklevel=2)
+        return self

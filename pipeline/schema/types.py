@@ -1,0 +1,151 @@
+"""The building blocks of the schema: the base model and the value types.
+
+* :class:`Block` -- the base of every model: unknown keys refused, frozen, no nan/inf, and
+  a key whose value is ``null`` counts as absent (so its default applies);
+* :data:`Real` -- a finite float, also from a string ``float()`` reads (YAML 1.1 loads
+  ``193e9`` and ``1.5e3`` as strings);
+* :data:`Whole` -- a whole number, also from ``2e7`` or ``"2e7"``;
+* :func:`vector` -- a list of a fixed (or at least one) number of values;
+* :data:`Free` -- free-form plain JSON data (str keys, finite numbers), deep-copied.
+"""
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Mapping, Sequence
+from typing import Annotated, Any
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+from pydantic_core import PydanticCustomError
+
+from .errors import SceneError, invalid, kind_of, show
+
+__all__ = ["Block", "Free", "Real", "Whole", "as_number", "field", "vector"]
+
+
+class Block(BaseModel):
+    """Base of every schema model: frozen, unknown keys refused, no nan/inf, null = absent."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _null_is_absent(cls, data: Any) -> Any:
+        if isinstance(data, Mapping):
+            return {key: value for key, value in data.items() if value is not None}
+        return data
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        # as a frozen dataclass does (pydantic would raise its ValidationError)
+        raise AttributeError(f"{type(self).__name__} is frozen: use model_copy(update={{{name!r}: ...}})")
+
+    def to_dict(self) -> dict:
+        """The block as plain JSON-serialisable data (lists, not tuples); it validates back to itself."""
+        return self.model_dump(mode="json")
+
+
+def field(fix: str, default: Any = ..., *, rule: str | None = None, **constraints: Any) -> Any:
+    """A model field whose description is the fix shown when its value is wrong.
+
+    Parameters
+    ----------
+    fix : str
+        How to give the value, e.g. ``"give the disk radius in m, e.g. 0.5"``.
+    default : optional
+        The default (none: the field is required).
+    rule : str, optional
+        The bounds in words when the default wording of ``constraints`` (``> 0``,
+        ``in (-1, 0.5)``) is not the one to show, e.g. ``"strictly between 0 and 90"``.
+    **constraints
+        pydantic's ``gt``, ``ge``, ``lt``, ``le``, ``min_length``, ...
+    """
+    extra = {"rule": rule} if rule is not None else None
+    return Field(default, description=fix, json_schema_extra=extra, **constraints)
+
+
+def _number(value: Any) -> float:
+    """A finite float from a number or a numeric string; a pydantic error otherwise."""
+    if isinstance(value, bool) or value is None:
+        raise invalid(f"expected a number, got {kind_of(value)}")
+    if isinstance(value, numbers.Real):
+        x = float(value)
+    elif isinstance(value, str):
+        try:
+            x = float(value.strip())
+        except ValueError:
+            raise invalid(f"expected a number in SI units, got {show(value)}") from None
+    else:
+        raise invalid(f"expected a number, got {kind_of(value)}")
+    if not math.isfinite(x):
+        raise invalid(f"must be a finite number, got {show(value)}")
+    return x
+
+
+def _whole(value: Any) -> int:
+    x = _number(value)
+    if not x.is_integer():
+        raise invalid(f"must be a whole number, got {show(value)}")
+    return int(x)
+
+
+#: A finite float (from a number or a numeric string), SI.
+Real = Annotated[float, BeforeValidator(_number)]
+#: A whole number (from 20000000, 2e7 or "2e7").
+Whole = Annotated[int, BeforeValidator(_whole)]
+
+
+def as_number(value: Any, path: str, fix: str) -> float:
+    """A finite float from a number or a numeric string; :class:`SceneError` at ``path`` otherwise."""
+    try:
+        return _number(value)
+    except PydanticCustomError as err:
+        raise SceneError(path, err.context["problem"], fix) from None
+
+
+def vector(n: int | None = None, item: Any = Real) -> Any:
+    """A list of ``n`` values (at least one when ``n`` is None) of type ``item``, held as a tuple."""
+
+    def check(value: Any) -> Any:
+        if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Sequence):
+            raise invalid(f"expected a list, got {kind_of(value)}")
+        if n is not None and len(value) != n:
+            raise invalid(f"expected {n} values, got {len(value)}")
+        if not value:
+            raise invalid("expected at least one value, got an empty list")
+        return value
+
+    return Annotated[tuple[item, ...], BeforeValidator(check)]
+
+
+def _plain(value: Any, path: str = "") -> Any:
+    """A deep copy of free-form data, checked to be plain JSON (str keys, finite numbers)."""
+    fix = "use only strings, numbers, booleans, null, lists and mappings with string keys"
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        if not math.isfinite(value):
+            raise invalid(f"must be a finite number, got {show(value)}", fix=fix, path=path)
+        return float(value)
+    if isinstance(value, Mapping):
+        out = {}
+        for k, v in value.items():
+            where = f"{path}.{k}" if path else str(k)
+            if not isinstance(k, str):
+                raise invalid(f"key {show(k)} is not a string", fix="quote the key", path=where)
+            out[k] = _plain(v, where)
+        return out
+    if isinstance(value, (list, tuple)):
+        return [_plain(v, f"{path}[{i}]") for i, v in enumerate(value)]
+    raise invalid(f"unsupported value {kind_of(value)}", fix="quote it, or " + fix, path=path)
+
+
+def _free(value: Any) -> Any:
+    if not isinstance(value, (Mapping, list, tuple)):
+        raise invalid(f"expected a mapping or a list, got {kind_of(value)}")
+    return _plain(value)
+
+
+#: Free-form plain data: a mapping or a list of strings, finite numbers, booleans, null.
+Free = Annotated[Any, BeforeValidator(_free)]
