@@ -20,7 +20,7 @@ from ..physics.friction import DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH, SIGN_LAWS
 from ..physics.initial import rolling_velocity
 from ..physics.parameters import MODELS
 from .errors import invalid, show
-from .types import Block, Free, Real, Whole, field, vector
+from .types import Block, Free, NonNegative, Positive, Real, Whole, field, vector
 from .walk import tag
 
 __all__ = [
@@ -32,9 +32,6 @@ __all__ = [
 THICK_DISK_RATIO = 0.1      # c/R above which the thin-plate model is questionable
 Z1_TOLERANCE = 1e-9         # |z1 - R sin(theta)| allowed in a 'state' start, in units of R
 VELOCITY_TOLERANCE = 1e-6   # rolling mismatch allowed in a 'state' start, in units of R max|rate|
-
-Positive = Annotated[Real, Field(gt=0)]
-NonNegative = Annotated[Real, Field(ge=0)]
 
 
 def _choices(values) -> str:

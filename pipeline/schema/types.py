@@ -5,6 +5,7 @@
 * :data:`Real` -- a finite float, also from a string ``float()`` reads (YAML 1.1 loads
   ``193e9`` and ``1.5e3`` as strings);
 * :data:`Whole` -- a whole number, also from ``2e7`` or ``"2e7"``;
+* :data:`Positive`, :data:`NonNegative` -- a :data:`Real` > 0, >= 0;
 * :func:`vector` -- a list of a fixed (or at least one) number of values;
 * :data:`Free` -- free-form plain JSON data (str keys, finite numbers), deep-copied.
 """
@@ -20,7 +21,7 @@ from pydantic_core import PydanticCustomError
 
 from .errors import SceneError, invalid, kind_of, show
 
-__all__ = ["Block", "Free", "Real", "Whole", "as_number", "field", "vector"]
+__all__ = ["Block", "Free", "NonNegative", "Positive", "Real", "Whole", "as_number", "field", "vector", "whole_number"]
 
 
 class Block(BaseModel):
@@ -81,7 +82,8 @@ def _number(value: Any) -> float:
     return x
 
 
-def _whole(value: Any) -> int:
+def whole_number(value: Any) -> int:
+    """A whole number from 20000000, 2e7 or "2e7"; a pydantic error otherwise."""
     x = _number(value)
     if not x.is_integer():
         raise invalid(f"must be a whole number, got {show(value)}")
@@ -91,7 +93,9 @@ def _whole(value: Any) -> int:
 #: A finite float (from a number or a numeric string), SI.
 Real = Annotated[float, BeforeValidator(_number)]
 #: A whole number (from 20000000, 2e7 or "2e7").
-Whole = Annotated[int, BeforeValidator(_whole)]
+Whole = Annotated[int, BeforeValidator(whole_number)]
+Positive = Annotated[Real, Field(gt=0)]
+NonNegative = Annotated[Real, Field(ge=0)]
 
 
 def as_number(value: Any, path: str, fix: str) -> float:

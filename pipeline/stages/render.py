@@ -54,10 +54,8 @@ Settings (scene ``audio:`` mapping, all optional): ``kinds``, ``sample_rate``,
 (number of plate modes, default 12), ``loudness`` (``amplitude`` | ``constant``),
 ``settle_s``.
 """
-import difflib
 import math
 import time
-from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -65,112 +63,25 @@ from scipy import interpolate, signal
 
 from ..audio import check as audio_check
 from ..audio.plate import W1_MODE, free_plate_modes, plate_frequency_scale
+from ..audio.settings import KINDS, audio_settings
 from ..audio.synthesis import harmonic_tone, modal_synthesis, to_audio_rate
-from ..audio.wav import FADE_S, PEAK_DBFS, SAMPLE_RATES, SUBTYPES, finish, write_wav
+from ..audio.wav import FADE_S, PEAK_DBFS, finish, write_wav
 from ..io import write_json
-from ..scene import SceneError, as_number
+from ..scene import SceneError
 from .analyze import current_scene, load_run
 from .common import (
     AUDIO, AUDIO_DIR, SUMMARY, TRACKS, analysis_digest, package_version, prepare_output_dir, read_outputs,
     render_digest,
 )
 
-KINDS = ("physical", "pitch", "audification")
-DEFAULT_KINDS = ("physical", "pitch")
 FILENAMES = {kind: f"{AUDIO_DIR}/{kind}.wav" for kind in KINDS}
 #: Default transposition rule: smallest power of two putting the median forced frequency here.
 PITCH_TARGET_HZ = 200.0
-DEFAULT_SPEED = 16.0
 HARMONICS = 4
 LOUDNESS_FLOOR = 0.1
 INTENDED_RATE_HZ = 100.0
 HEARING_LOW_HZ = 20.0
 MIN_DURATION_S = 0.1
-
-_HELP = {
-    "kinds": f"give a list from {list(KINDS)}, e.g. [physical, pitch]",
-    "sample_rate": "give 44100 or 48000",
-    "format": "give pcm24 or float",
-    "transpose": "give a factor > 0 (e.g. 128), or leave it out for the default rule",
-    "speed": "give a factor >= 1 (e.g. 16)",
-    "loss_factor": "give a loss factor eta with 0 < eta <= 0.5 (e.g. 0.002)",
-    "modes": "give a whole number of plate modes from 2 to 40 (e.g. 12)",
-    "loudness": "give amplitude or constant",
-    "settle_s": "give a fade-in time of the excitation in s, >= 0 (e.g. 1)",
-}
-
-
-@dataclass(frozen=True)
-class AudioSettings:
-    """The scene's ``audio:`` mapping, validated, with the defaults filled in."""
-
-    kinds: tuple = DEFAULT_KINDS
-    sample_rate: int = 48000
-    format: str = "pcm24"
-    transpose: float | None = None
-    speed: float = DEFAULT_SPEED
-    loss_factor: float = 0.002
-    modes: int = 12
-    loudness: str = "amplitude"
-    settle_s: float = 1.0
-
-
-def _bad(key, problem):
-    return SceneError(f"audio.{key}", problem, _HELP[key])
-
-
-def _number(key, value):
-    return as_number(value, f"audio.{key}", _HELP[key])
-
-
-def audio_settings(audio) -> AudioSettings:
-    """Validate the scene's free-form ``audio:`` value; SceneError naming ``audio.<key>``."""
-    if audio is None:
-        return AudioSettings()
-    if not isinstance(audio, dict):
-        raise SceneError("audio", f"expected a mapping of settings, got a {type(audio).__name__}",
-                         "write audio: {kinds: [physical, pitch], sample_rate: 48000, ...}")
-    out = {}
-    for key, value in audio.items():
-        if key not in _HELP:
-            close = difflib.get_close_matches(str(key), list(_HELP), n=1, cutoff=0.6)
-            raise SceneError(f"audio.{key}", "unknown setting",
-                             f"did you mean '{close[0]}'?" if close else f"use one of {', '.join(_HELP)}")
-        if value is None:
-            continue
-        if key == "kinds":
-            kinds = [value] if isinstance(value, str) else value
-            if not isinstance(kinds, list) or not all(isinstance(k, str) for k in kinds):
-                raise _bad(key, f"expected a list of names, got {value!r}")
-            for k in kinds:
-                if k not in KINDS:
-                    raise _bad(key, f"unknown kind {k!r}")
-            if len(set(kinds)) != len(kinds):
-                raise _bad(key, f"a kind is listed twice in {kinds}")
-            out[key] = tuple(k for k in KINDS if k in kinds)
-        elif key in ("format", "loudness"):
-            choices = SUBTYPES if key == "format" else ("amplitude", "constant")
-            if not isinstance(value, str) or value not in choices:
-                raise _bad(key, f"unknown value {value!r}")
-            out[key] = value
-        elif key == "sample_rate":
-            x = _number(key, value)
-            if x not in SAMPLE_RATES:
-                raise _bad(key, f"{value!r} Hz is not a supported rate")
-            out[key] = int(x)
-        elif key == "modes":
-            x = _number(key, value)
-            if not x.is_integer() or not 2 <= x <= 40:
-                raise _bad(key, f"must be a whole number from 2 to 40, got {value!r}")
-            out[key] = int(x)
-        else:
-            x = _number(key, value)
-            ok = {"transpose": x > 0, "speed": x >= 1, "loss_factor": 0 < x <= 0.5, "settle_s": x >= 0}[key]
-            if not ok:
-                raise _bad(key, f"out of range: {value!r}")
-            out[key] = x
-    return AudioSettings(**out)
-
 
 def default_transpose(median_hz):
     """Smallest power of two ``2^k`` (k >= 0) with ``2^k median_hz >= PITCH_TARGET_HZ``."""
@@ -433,7 +344,7 @@ def run_render(run_dir, *, scene=None, progress=None):
 
     result = {
         "scene": scene_obj.name, "input_digest": render_digest(scene_obj, summary), "version": package_version(),
-        "settings": {**asdict(settings), "kinds": list(settings.kinds)},
+        "settings": settings.to_dict(),
         "files": entries, "skipped": skipped,
         "plate": {**plate_info, "loss_factor": settings.loss_factor,
                   "decay_rate_rule": "sigma = loss_factor x omega / 2",

@@ -1,0 +1,70 @@
+"""The render settings: a scene's ``audio:`` mapping, validated into :class:`Audio`."""
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BeforeValidator, ValidationError, field_validator
+
+from ..schema.errors import SceneError, from_validation_error, invalid, kind_of
+from ..schema.types import Block, Positive, Real, Whole, field, whole_number
+from .wav import SAMPLE_RATES, SUBTYPES
+
+__all__ = ["KINDS", "Audio", "audio_settings"]
+
+#: The renders, in the order they are made.
+KINDS = ("physical", "pitch", "audification")
+
+
+class Audio(Block):
+    """The scene's ``audio:`` settings, with the defaults filled in.
+
+    ``kinds`` (renders, in :data:`KINDS` order), ``sample_rate`` (Hz), ``format`` (WAV
+    sample format), ``transpose`` (pitch factor; None: the default rule), ``speed``
+    (audification speed-up), ``loss_factor`` (modal loss factor eta), ``modes`` (plate
+    modes), ``loudness`` of the pitch render, ``settle_s`` (fade-in of the excitation, s).
+    """
+
+    kinds: tuple[str, ...] = field(f"give a list from {list(KINDS)}, e.g. [physical, pitch]",
+                                   ("physical", "pitch"))
+    sample_rate: Annotated[Literal[SAMPLE_RATES], BeforeValidator(whole_number)] = field("give 44100 or 48000", 48000)
+    format: Literal[tuple(SUBTYPES)] = field("give pcm24 or float", "pcm24")
+    transpose: Positive | None = field("give a factor > 0 (e.g. 128), or leave it out for the default rule", None)
+    speed: Real = field("give a factor >= 1 (e.g. 16)", 16.0, ge=1)
+    loss_factor: Real = field("give a loss factor eta with 0 < eta <= 0.5 (e.g. 0.002)", 0.002, gt=0, le=0.5)
+    modes: Whole = field("give a whole number of plate modes from 2 to 40 (e.g. 12)", 12, ge=2, le=40)
+    loudness: Literal["amplitude", "constant"] = field("give amplitude or constant", "amplitude")
+    settle_s: Real = field("give a fade-in time of the excitation in s, >= 0 (e.g. 1)", 1.0, ge=0)
+
+    @field_validator("kinds", mode="before")
+    @classmethod
+    def _listed(cls, kinds: Any) -> Any:
+        return [kinds] if isinstance(kinds, str) else kinds
+
+    @field_validator("kinds")
+    @classmethod
+    def _known_once_in_order(cls, kinds: tuple[str, ...]) -> tuple[str, ...]:
+        for kind in kinds:
+            if kind not in KINDS:
+                raise invalid(f"unknown kind {kind!r}")
+        if len(set(kinds)) != len(kinds):
+            raise invalid(f"a kind is listed twice in {list(kinds)}")
+        return tuple(k for k in KINDS if k in kinds)
+
+
+def audio_settings(audio: Any) -> Audio:
+    """Validate the scene's free-form ``audio:`` value (None: the defaults).
+
+    Raises
+    ------
+    SceneError
+        Naming ``audio.<key>``, e.g. ``audio.sample_rate: unknown value 22050; give 44100 or 48000``.
+    """
+    if audio is None:
+        return Audio()
+    if not isinstance(audio, dict):
+        raise SceneError("audio", f"expected a mapping of settings, got {kind_of(audio)}",
+                         "write audio: {kinds: [physical, pitch], sample_rate: 48000, ...}")
+    try:
+        return Audio.model_validate(audio)
+    except ValidationError as err:
+        raise from_validation_error(err, Audio).within(None, "audio.") from None
