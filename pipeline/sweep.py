@@ -50,16 +50,21 @@ import time
 import warnings
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Annotated, Any
 
 import numpy as np
-import yaml
+from pydantic import AfterValidator, BeforeValidator, Field, ValidationError, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 from .io import atomic_path, write_json
-from .scene import SceneError, load_scene, scene_from_dict
+from .scene import Scene, SceneError, load_scene, scene_from_dict
+from .schema.errors import from_validation_error, invalid, show
+from .schema.paths import get_path, set_path
+from .schema.types import Block, Positive, Whole, field, real_number, vector
+from .schema.yamlio import read_yaml
 
 __all__ = ["DEFAULT_OUTPUTS", "OUTPUTS", "SweepPlan", "Table", "plan_sweep", "run_sweep"]
 
-SPEC_KEYS = ("base", "params", "set", "fs", "grid", "random", "outputs", "plot", "name", "out")
 DEFAULT_OUTPUTS = ("slip_onset_0.3", "forced_ratio_median", "natural_hz", "stop_reason", "t_stop")
 
 #: Named outputs: (section, key path) in the per-scene record; section "run" is the simulation.
@@ -103,7 +108,6 @@ OUTPUTS = {
 SECTIONS = {"run": None, "forced": "forced", "natural": "natural", "contact": "contact",
             "rise_fit": "rise_fit", "rise_fit_psidot": "rise_fit"}
 _SLIP = re.compile(r"^slip_onset_(.+)$")
-_INDEX = re.compile(r"^(.*?)\[(-?\d+)\]$")
 
 
 # ----------------------------------------------------------------------------- table
@@ -190,24 +194,120 @@ def _cell(v):
 # ----------------------------------------------------------------------------- spec
 
 
-def _show(value):
-    text = " ".join(repr(value).split())
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
-def _numberish(value):
-    """Numbers written as strings (YAML 1.1 loads 1e9 as a string) become floats, recursively."""
-    if isinstance(value, str):
+def _output_spec(name):
+    """(section, path parts, analysis needed, extra mu) of output ``name``; a pydantic error if unknown."""
+    if name in OUTPUTS:
+        section, key = OUTPUTS[name]
+        return section, [key], SECTIONS[section], None
+    m = _SLIP.match(name)
+    if m:
         try:
-            x = float(value.strip())
+            mu = float(m.group(1))
         except ValueError:
-            return value
-        return x if math.isfinite(x) else value
-    if isinstance(value, list):
-        return [_numberish(v) for v in value]
-    if isinstance(value, Mapping):
-        return {k: _numberish(v) for k, v in value.items()}
-    return value
+            mu = float("nan")
+        if not (math.isfinite(mu) and mu > 0):
+            raise invalid(f"{name!r}: the friction coefficient must be a number > 0", fix="e.g. slip_onset_0.3")
+        return "contact", ["slip_onset_s", f"{mu:g}"], "contact", mu
+    head, _, rest = name.partition(".")
+    if head in SECTIONS and rest:
+        return head, rest.split("."), SECTIONS[head], None
+    guess = difflib.get_close_matches(name, list(OUTPUTS) + [s + "." for s in SECTIONS], n=1, cutoff=0.6)
+    fix = f"did you mean '{guess[0]}'?" if guess else (
+        f"choose from {', '.join(OUTPUTS)}, slip_onset_<mu>, or a dotted path into the analysis "
+        f"({', '.join(s + '.' for s in SECTIONS)}...)")
+    raise invalid(f"unknown output {name!r}", fix=fix)
+
+
+def _known_output(name):
+    _output_spec(name)
+    return name
+
+
+def _range(spec):
+    """``[lo, hi, scale]`` (floats, scale linear, log or int) or ``{"choice": [...]}`` from a range."""
+    fix = "give [lo, hi], [lo, hi, log], [lo, hi, int] or {choice: [...]}"
+    if isinstance(spec, Mapping):
+        if set(spec) != {"choice"} or not isinstance(spec["choice"], list) or not spec["choice"]:
+            raise invalid("expected {choice: [non-empty list]}", fix=fix)
+        return {"choice": list(spec["choice"])}
+    if not isinstance(spec, list) or len(spec) not in (2, 3):
+        raise invalid(f"expected a range, got {show(spec)}", fix=fix)
+    bounds = []
+    for j, v in enumerate(spec[:2]):
+        try:
+            bounds.append(real_number(v))
+        except PydanticCustomError as err:
+            raise invalid(err.context["problem"], fix=fix, path=f"[{j}]") from None
+    lo, hi = bounds
+    scale = spec[2] if len(spec) == 3 else "linear"
+    if scale not in ("linear", "log", "int"):
+        raise invalid(f"unknown scale {show(scale)}", fix="use linear, log or int", path="[2]")
+    if not lo <= hi:
+        raise invalid(f"lo must be <= hi, got [{lo!r}, {hi!r}]", fix="swap the bounds")
+    if scale == "log" and not lo > 0:
+        raise invalid(f"a log range needs lo > 0, got {lo!r}", fix="give positive bounds or drop 'log'")
+    if scale == "int" and not (lo.is_integer() and hi.is_integer()):
+        raise invalid("an int range needs whole-number bounds", fix="e.g. [1, 10, int]")
+    return [lo, hi, scale]
+
+
+def _scene_ref(base):
+    if isinstance(base, Mapping):
+        return dict(base)
+    if not isinstance(base, str):
+        raise invalid(f"expected a scene name or a scene mapping, got {show(base)}")
+    return base
+
+
+OutputName = Annotated[str, AfterValidator(_known_output)]
+Range = Annotated[Any, BeforeValidator(_range)]
+
+
+class RandomDraws(Block):
+    """``random:``: ``n`` scenes, every key drawn (seeded by ``seed``) from its range."""
+
+    n: Whole = field("give the number of scenes, a whole number >= 1, e.g. n: 50", ge=1)
+    seed: Whole = field("give the seed, a whole number >= 0, e.g. seed: 0", 0, ge=0)
+    ranges: dict[str, Range] = field("give a mapping of key: range, e.g. ranges: {disk.E: [1e9, 1e11, log]}",
+                                     min_length=1)
+
+
+class SweepSpec(Block):
+    """A sweep SPEC (see the module docstring), validated; ``grid`` or ``random``, not both."""
+
+    name: str | None = field("give the sweep's name, e.g. name: stiffness (default: the spec file's name)", None)
+    base: Annotated[str | dict[str, Any], BeforeValidator(_scene_ref)] = field(
+        "give a scene name of the params file, a scene file, or a scene mapping, e.g. base: pseudosteady")
+    params: Path = field("give the params file holding the named scenes, e.g. params: params.yaml",
+                         Path("params.yaml"))
+    set: dict[str, Any] = field("give a mapping of key: value, e.g. set: {t_end: 9}", {})
+    fs: Positive | None = field("give the output sample rate in Hz, e.g. fs: 500, or leave it out", None)
+    grid: dict[str, Annotated[list[Any], Field(min_length=1)]] | None = field(
+        "give a non-empty mapping of key: [values], e.g. grid: {disk.E: [96.5e9, 193e9]}", None, min_length=1)
+    random: RandomDraws | None = field(
+        "give a mapping with n, seed, ranges, e.g. random: {n: 50, seed: 0, ranges: {disk.E: [1e9, 1e11, log]}}",
+        None)
+    outputs: vector(None, OutputName) = field(f"give a list of output names, e.g. [{', '.join(DEFAULT_OUTPUTS)}]",
+                                              DEFAULT_OUTPUTS)
+    plot: str | None = field("give one of the outputs, or leave it out", None)
+    out: Path | None = field("give the output folder, or leave it out", None)
+
+    @field_validator("outputs")
+    @classmethod
+    def _once(cls, outputs):
+        if len(set(outputs)) != len(outputs):
+            raise invalid("lists an output twice", fix="list each output once")
+        return outputs
+
+    @model_validator(mode="after")
+    def _one_kind_and_a_plot_of_an_output(self):
+        if (self.grid is None) == (self.random is None):
+            raise invalid("give exactly one of grid and random", path="grid",
+                          fix="e.g. grid: {disk.E: [96.5e9, 193e9]} or random: {n: 50, seed: 0, ranges: {...}}")
+        if self.plot is not None and self.plot not in self.outputs:
+            raise invalid(f"{show(self.plot)} is not one of the outputs", path="plot",
+                          fix=f"choose one of {', '.join(self.outputs)}")
+        return self
 
 
 def _load_spec(spec):
@@ -220,69 +320,19 @@ def _load_spec(spec):
     path = Path(spec)
     if not path.is_file():
         raise SceneError(str(path), "sweep spec file not found", "check the path")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        what = getattr(err, "problem", None) or "syntax error"
-        raise SceneError(str(path), f"malformed YAML{where} ({what})",
-                         "fix the YAML there (quote keys holding [ ] in flow mappings)") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise SceneError(str(path), f"cannot read the file ({err})", "check the path and its permissions") from None
+    data = read_yaml(path)
     if not isinstance(data, Mapping):
         raise SceneError(str(path), "top level must be a mapping",
                          "give a mapping with base, grid (or random) and outputs")
     return dict(data), path
 
 
-def _split_key(key, where):
-    """['disk', 'E'] or ['dissipation', 'd', 0] from a dotted key (``a.b[0]`` or ``a.b.0``)."""
-    if not isinstance(key, str) or not key.strip():
-        raise SceneError(where, f"expected a dotted scene key such as 'disk.E', got {_show(key)}",
-                         "write keys as section.field, e.g. disk.E or initial.theta_deg")
-    parts = []
-    for raw in key.strip().split("."):
-        m = _INDEX.match(raw)
-        if m:
-            if m.group(1):
-                parts.append(m.group(1))
-            parts.append(int(m.group(2)))
-        elif raw.lstrip("-").isdigit() and parts:
-            parts.append(int(raw))
-        elif raw:
-            parts.append(raw)
-        else:
-            raise SceneError(where, f"empty part in key {_show(key)}", "e.g. disk.E or dissipation.d[0]")
-    if not isinstance(parts[0], str):
-        raise SceneError(where, f"key {_show(key)} must start with a scene field", "e.g. disk.E")
-    return parts
-
-
-def _set_path(data, parts, value, where):
-    node = data
-    for i, part in enumerate(parts[:-1]):
-        nxt = parts[i + 1]
-        if isinstance(node, dict):
-            child = node.get(part)
-            if child is None:
-                child = node[part] = [] if isinstance(nxt, int) else {}
-        elif isinstance(node, list) and isinstance(part, int) and -len(node) <= part < len(node):
-            child = node[part]
-        else:
-            raise SceneError(where, f"cannot set {_show(part)} inside {type(node).__name__} of the scene",
-                             "check the key path against the scene format")
-        if not isinstance(child, (dict, list)):
-            raise SceneError(where, f"'{part}' is a value in the scene, not a section",
-                             "set the whole value instead")
-        node = child
-    last = parts[-1]
-    if isinstance(node, dict) and isinstance(last, str):
-        node[last] = copy.deepcopy(value)
-    elif isinstance(node, list) and isinstance(last, int) and -len(node) <= last < len(node):
-        node[last] = copy.deepcopy(value)
-    else:
-        raise SceneError(where, f"cannot set index/key {_show(last)} here", "check the key path against the scene format")
+def _set(data, key, value, where):
+    """``set_path`` on a scene mapping, its error blamed on ``where`` in the spec."""
+    try:
+        set_path(data, key, value, schema=Scene)
+    except SceneError as err:
+        raise SceneError(where, f"{err.path}: {err.problem}", err.fix) from None
 
 
 def _matches(err_path, key):
@@ -292,67 +342,13 @@ def _matches(err_path, key):
     return path == norm or path.startswith(norm + ".") or norm.startswith(path + ".") and path != ""
 
 
-def _output_spec(name, i):
-    """(section, path parts, analysis needed, extra mu) of output ``name``; SceneError if unknown."""
-    where = f"outputs[{i}]"
-    if not isinstance(name, str) or not name:
-        raise SceneError(where, f"expected an output name, got {_show(name)}", f"e.g. {', '.join(DEFAULT_OUTPUTS)}")
-    if name in OUTPUTS:
-        section, key = OUTPUTS[name]
-        return section, [key], SECTIONS[section], None
-    m = _SLIP.match(name)
-    if m:
-        try:
-            mu = float(m.group(1))
-        except ValueError:
-            mu = float("nan")
-        if not (math.isfinite(mu) and mu > 0):
-            raise SceneError(where, f"{name!r}: the friction coefficient must be a number > 0",
-                             "e.g. slip_onset_0.3")
-        return "contact", ["slip_onset_s", f"{mu:g}"], "contact", mu
-    head, _, rest = name.partition(".")
-    if head in SECTIONS and rest:
-        return head, rest.split("."), SECTIONS[head], None
-    guess = difflib.get_close_matches(name, list(OUTPUTS) + [s + "." for s in SECTIONS], n=1, cutoff=0.6)
-    fix = f"did you mean '{guess[0]}'?" if guess else (
-        f"choose from {', '.join(OUTPUTS)}, slip_onset_<mu>, or a dotted path into the analysis "
-        f"({', '.join(s + '.' for s in SECTIONS)}...)")
-    raise SceneError(where, f"unknown output {name!r}", fix)
-
-
-def _range_spec(key, spec):
-    where = f"random.ranges.{key}"
-    fix = "give [lo, hi], [lo, hi, log], [lo, hi, int] or {choice: [...]}"
-    if isinstance(spec, Mapping):
-        if set(spec) != {"choice"} or not isinstance(spec["choice"], list) or not spec["choice"]:
-            raise SceneError(where, "expected {choice: [non-empty list]}", fix)
-        return ("choice", list(spec["choice"]))
-    if not isinstance(spec, list) or len(spec) not in (2, 3):
-        raise SceneError(where, f"expected a range, got {_show(spec)}", fix)
-    lo, hi = spec[0], spec[1]
-    scale = spec[2] if len(spec) == 3 else "linear"
-    for j, v in enumerate((lo, hi)):
-        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
-            raise SceneError(f"{where}[{j}]", f"expected a finite number, got {_show(v)}", fix)
-    if scale not in ("linear", "log", "int"):
-        raise SceneError(f"{where}[2]", f"unknown scale {_show(scale)}", "use linear, log or int")
-    if not lo <= hi:
-        raise SceneError(where, f"lo must be <= hi, got [{lo!r}, {hi!r}]", "swap the bounds")
-    if scale == "log" and not lo > 0:
-        raise SceneError(where, f"a log range needs lo > 0, got {lo!r}", "give positive bounds or drop 'log'")
-    if scale == "int" and not (float(lo).is_integer() and float(hi).is_integer()):
-        raise SceneError(where, "an int range needs whole-number bounds", "e.g. [1, 10, int]")
-    return (scale, float(lo), float(hi))
-
-
 def _draw(rng, rule):
-    kind = rule[0]
-    if kind == "choice":
-        return copy.deepcopy(rule[1][int(rng.integers(len(rule[1])))])
-    lo, hi = rule[1], rule[2]
-    if kind == "log":
+    if isinstance(rule, Mapping):
+        return copy.deepcopy(rule["choice"][int(rng.integers(len(rule["choice"])))])
+    lo, hi, scale = rule
+    if scale == "log":
         return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
-    if kind == "int":
+    if scale == "int":
         return int(rng.integers(int(lo), int(hi) + 1))
     return float(rng.uniform(lo, hi))
 
@@ -364,7 +360,7 @@ class SweepPlan:
         self.name = name
         self.scenes = scenes          # list of (scene name, resolved scene dict)
         self.axes = axes              # swept keys, in order
-        self.values = values          # per scene: {key: value}
+        self.values = values          # per scene: {key: value as the resolved scene holds it}
         self.outputs = outputs        # list of (name, section, parts, analysis)
         self.fs = fs
         self.plot = plot
@@ -383,171 +379,101 @@ def plan_sweep(spec):
     """Validate a SPEC (file or mapping) into a :class:`SweepPlan`; SceneError names the bad field."""
     data, source = _load_spec(spec)
     try:
-        return _plan(data, source)
+        try:
+            validated = SweepSpec.model_validate(data)
+        except ValidationError as err:
+            raise from_validation_error(err, SweepSpec) from None
+        return _plan(validated, source)
     except SceneError as err:
         if source is not None and err.source is None:
             raise SceneError(str(err), source=str(source)) from None
         raise
 
 
-def _plan(data, source):
-    for key in data:
-        if key not in SPEC_KEYS:
-            guess = difflib.get_close_matches(str(key), SPEC_KEYS, n=1, cutoff=0.6)
-            raise SceneError(str(key), "unknown key in the sweep spec",
-                             f"did you mean '{guess[0]}'?" if guess else f"allowed: {', '.join(SPEC_KEYS)}")
-    name = data.get("name") or (source.stem if source is not None else "sweep")
-    if not isinstance(name, str):
-        raise SceneError("name", f"expected a string, got {_show(name)}", "e.g. name: stiffness")
+def _base(spec, source):
+    """(resolved or raw scene mapping without its name, the base's name) of ``spec.base``."""
+    if isinstance(spec.base, dict):
+        data = copy.deepcopy(spec.base)
+        return data, str(data.pop("name", None) or "base")
+    params_path = spec.params
+    if not params_path.is_absolute() and not params_path.is_file() and source is not None:
+        near = source.parent / params_path
+        if near.is_file():
+            params_path = near
+    ref = spec.base
+    if source is not None and not Path(ref).is_file() and (source.parent / ref).is_file():
+        ref = str(source.parent / ref)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            scene = load_scene(ref, params=params_path)
+    except SceneError as err:
+        raise SceneError("base", str(err), None) from None
+    data = scene.to_dict()
+    del data["name"]
+    return data, scene.name
 
-    # outputs
-    outputs_raw = data.get("outputs", list(DEFAULT_OUTPUTS))
-    if outputs_raw is None:
-        outputs_raw = list(DEFAULT_OUTPUTS)
-    if isinstance(outputs_raw, str) or not isinstance(outputs_raw, list) or not outputs_raw:
-        raise SceneError("outputs", f"expected a non-empty list of output names, got {_show(outputs_raw)}",
-                         f"e.g. outputs: [{', '.join(DEFAULT_OUTPUTS)}]")
+
+def _plan(spec, source):
+    name = spec.name or (source.stem if source is not None else "sweep")
     outputs, extra_mu = [], []
-    for i, o in enumerate(outputs_raw):
-        section, parts, analysis, mu = _output_spec(o, i)
+    for o in spec.outputs:
+        section, parts, analysis, mu = _output_spec(o)
         outputs.append((o, section, parts, analysis))
         if mu is not None:
             extra_mu.append(mu)
-    if len({o[0] for o in outputs}) != len(outputs):
-        raise SceneError("outputs", "lists an output twice", "list each output once")
 
-    # fs
-    fs = _numberish(data.get("fs"))
-    if fs is not None and (isinstance(fs, bool) or not isinstance(fs, numbers.Real) or not fs > 0
-                           or not math.isfinite(fs)):
-        raise SceneError("fs", f"must be a sample rate > 0 in Hz, got {_show(fs)}", "e.g. fs: 500, or leave it out")
-
-    # base
-    base = data.get("base")
-    params = data.get("params") or "params.yaml"
-    if base is None:
-        raise SceneError("base", "missing", "give a scene name of the params file, a scene file, or a scene mapping")
-    if isinstance(base, str):
-        params_path = Path(params)
-        if not params_path.is_absolute() and not params_path.is_file() and source is not None:
-            near = source.parent / params_path
-            if near.is_file():
-                params_path = near
-        ref = base
-        if source is not None and not Path(base).is_file() and (source.parent / base).is_file():
-            ref = str(source.parent / base)
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", UserWarning)
-                scene = load_scene(ref, params=params_path)
-        except SceneError as err:
-            raise SceneError("base", str(err), None) from None
-        base_data, base_name = scene.to_dict(), scene.name
-    elif isinstance(base, Mapping):
-        base_data = _numberish(copy.deepcopy(dict(base)))
-        base_name = str(base_data.get("name") or "base")
-    else:
-        raise SceneError("base", f"expected a scene name or a scene mapping, got {_show(base)}",
-                         "e.g. base: pseudosteady")
-    base_data.pop("name", None)
-
-    fixed = data.get("set") or {}
-    if not isinstance(fixed, Mapping):
-        raise SceneError("set", f"expected a mapping of key: value, got {_show(fixed)}", "e.g. set: {t_end: 9}")
-    for key, value in fixed.items():
-        _set_path(base_data, _split_key(key, f"set.{key}"), _numberish(value), f"set.{key}")
+    base_data, base_name = _base(spec, source)
+    for key, value in spec.set.items():
+        _set(base_data, key, value, f"set.{key}")
     if extra_mu:
-        mu = list(base_data.get("mu") or (0.2, 0.3, 0.5))
+        mu = list(base_data.get("mu") or Scene.model_fields["mu"].default)
         mu += [m for m in extra_mu if not any(math.isclose(m, float(x)) for x in mu if isinstance(x, numbers.Real))]
         base_data["mu"] = mu
 
-    # the variants
-    grid, rand = data.get("grid"), data.get("random")
-    if (grid is None) == (rand is None):
-        raise SceneError("grid", "give exactly one of grid and random",
-                         "e.g. grid: {disk.E: [96.5e9, 193e9]} or random: {n: 50, seed: 0, ranges: {...}}")
     combos = []   # list of list of (key, value, where)
-    if grid is not None:
-        kind = "grid"
-        if not isinstance(grid, Mapping) or not grid:
-            raise SceneError("grid", f"expected a non-empty mapping of key: [values], got {_show(grid)}",
-                             "e.g. grid: {disk.E: [96.5e9, 193e9]}")
-        axes = []
-        lists = []
-        for key, values in grid.items():
-            _split_key(key, f"grid.{key}")
-            if isinstance(values, str) or not isinstance(values, list) or not values:
-                raise SceneError(f"grid.{key}", f"expected a non-empty list of values, got {_show(values)}",
-                                 "e.g. [96.5e9, 193e9]")
-            axes.append(key)
-            lists.append([(_numberish(v), f"grid.{key}[{j}]") for j, v in enumerate(values)])
+    if spec.grid is not None:
+        kind, axes = "grid", list(spec.grid)
+        lists = [[(v, f"grid.{key}[{j}]") for j, v in enumerate(values)] for key, values in spec.grid.items()]
         for combo in itertools.product(*lists):
             combos.append([(k, v, w) for k, (v, w) in zip(axes, combo)])
     else:
-        kind = "random"
-        if not isinstance(rand, Mapping):
-            raise SceneError("random", f"expected a mapping with n, seed, ranges, got {_show(rand)}",
-                             "e.g. random: {n: 50, seed: 0, ranges: {disk.E: [1e9, 1e11, log]}}")
-        for key in rand:
-            if key not in ("n", "seed", "ranges"):
-                raise SceneError(f"random.{key}", "unknown key", "allowed: n, seed, ranges")
-        n = _numberish(rand.get("n"))
-        if isinstance(n, bool) or not isinstance(n, numbers.Real) or not float(n).is_integer() or n < 1:
-            raise SceneError("random.n", f"must be a whole number >= 1, got {_show(rand.get('n'))}", "e.g. n: 50")
-        seed = _numberish(rand.get("seed", 0))
-        if isinstance(seed, bool) or not isinstance(seed, numbers.Real) or not float(seed).is_integer() or seed < 0:
-            raise SceneError("random.seed", f"must be a whole number >= 0, got {_show(rand.get('seed'))}", "e.g. seed: 0")
-        ranges = rand.get("ranges")
-        if not isinstance(ranges, Mapping) or not ranges:
-            raise SceneError("random.ranges", "expected a non-empty mapping of key: range",
-                             "e.g. ranges: {disk.E: [1e9, 1e11, log]}")
-        axes = list(ranges)
-        rules = {}
-        for key in axes:
-            _split_key(key, f"random.ranges.{key}")
-            rules[key] = _range_spec(key, _numberish(ranges[key]))
-        rng = np.random.default_rng(int(seed))
-        for _ in range(int(n)):
-            combos.append([(k, _draw(rng, rules[k]), f"random.ranges.{k}") for k in axes])
+        kind, axes = "random", list(spec.random.ranges)
+        rng = np.random.default_rng(spec.random.seed)
+        for _ in range(spec.random.n):
+            combos.append([(k, _draw(rng, spec.random.ranges[k]), f"random.ranges.{k}") for k in axes])
 
     scenes, values = [], []
     width = len(str(len(combos) - 1))
     for i, combo in enumerate(combos):
         scene_data = copy.deepcopy(base_data)
         for key, value, where in combo:
-            _set_path(scene_data, _split_key(key, where), value, where)
+            _set(scene_data, key, value, where)
         scene_name = f"{base_name}_{i:0{width}d}"
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", UserWarning)
-                scene = scene_from_dict(scene_data, name=scene_name)
+                resolved = scene_from_dict(scene_data, name=scene_name).to_dict()
         except SceneError as err:
-            raise _blame(err, combo, i, fixed) from None
-        scenes.append((scene_name, scene.to_dict()))
-        values.append({key: value for key, value, _ in combo})
+            raise _blame(err, combo, i, spec.set) from None
+        scenes.append((scene_name, resolved))
+        values.append({key: get_path(resolved, key) for key, _, _ in combo})
 
-    plot = data.get("plot")
-    names = [o[0] for o in outputs]
-    if plot is not None and plot not in names:
-        raise SceneError("plot", f"{_show(plot)} is not one of the outputs", f"choose one of {', '.join(names)}")
-    return SweepPlan(name=name, scenes=scenes, axes=axes, values=values, outputs=outputs, fs=fs, plot=plot,
-                     kind=kind, spec=_plain(data), out=data.get("out"))
+    return SweepPlan(name=name, scenes=scenes, axes=axes, values=values, outputs=outputs, fs=spec.fs,
+                     plot=spec.plot, kind=kind, spec=spec.model_dump(mode="json", exclude_unset=True),
+                     out=spec.out)
 
 
-def _blame(err, combo, i, fixed=None):
+def _blame(err, combo, i, fixed):
     """The scene error, attributed to the swept value, the ``set`` entry or the base that caused it."""
     for key, value, where in combo:
         if err.problem is not None and _matches(err.path, key):
-            return SceneError(where, f"{err.path}: {err.problem} (scene #{i}, {key} = {_show(value)})", err.fix)
-    for key, value in (fixed or {}).items():
+            return SceneError(where, f"{err.path}: {err.problem} (scene #{i}, {key} = {show(value)})", err.fix)
+    for key, value in fixed.items():
         if err.problem is not None and _matches(err.path, str(key)):
-            return SceneError(f"set.{key}", f"{err.path}: {err.problem} ({key} = {_show(value)})", err.fix)
-    setting = ", ".join(f"{k} = {_show(v)}" for k, v, _ in combo)
+            return SceneError(f"set.{key}", f"{err.path}: {err.problem} ({key} = {show(value)})", err.fix)
+    setting = ", ".join(f"{k} = {show(v)}" for k, v, _ in combo)
     return SceneError("base", f"scene #{i} ({setting}) is invalid: {err}", None)
-
-
-def _plain(value):
-    return json.loads(json.dumps(value, default=str))
 
 
 # ----------------------------------------------------------------------------- one scene

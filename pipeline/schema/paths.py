@@ -16,7 +16,7 @@ from pydantic import BaseModel
 from .errors import SceneError, did_you_mean, kind_of
 from .walk import Place, shape
 
-__all__ = ["set_path", "split_path"]
+__all__ = ["get_path", "set_path", "split_path"]
 
 _INDEXED = re.compile(r"^(.*?)\[(-?\d+)\]$")
 _EXAMPLE = "e.g. disk.E or dissipation.d[0]"
@@ -111,3 +111,16 @@ def set_path(data: dict, key: str, value: Any, *, schema: type[BaseModel]) -> No
 def _keys(place: Place) -> list[str]:
     """The keys the model(s) at ``place`` take."""
     return list(dict.fromkeys(k for m in place.owner for k in m.model_fields))
+
+
+def get_path(data: Any, key: str) -> Any:
+    """The value at the dotted path ``key`` of plain data (None where the path is absent)."""
+    node = data
+    for part, _ in split_path(key):
+        if isinstance(node, dict):
+            node = node.get(part if isinstance(part, str) else str(part))
+        elif isinstance(node, list) and isinstance(part, int) and -len(node) <= part < len(node):
+            node = node[part]
+        else:
+            return None
+    return node

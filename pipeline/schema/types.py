@@ -21,7 +21,10 @@ from pydantic_core import PydanticCustomError
 
 from .errors import SceneError, invalid, kind_of, show
 
-__all__ = ["Block", "Free", "NonNegative", "Positive", "Real", "Whole", "as_number", "field", "vector", "whole_number"]
+__all__ = [
+    "Block", "Free", "NonNegative", "Positive", "Real", "Whole", "as_number", "field", "real_number", "vector",
+    "whole_number",
+]
 
 
 class Block(BaseModel):
@@ -64,7 +67,7 @@ def field(fix: str, default: Any = ..., *, rule: str | None = None, **constraint
     return Field(default, description=fix, json_schema_extra=extra, **constraints)
 
 
-def _number(value: Any) -> float:
+def real_number(value: Any) -> float:
     """A finite float from a number or a numeric string; a pydantic error otherwise."""
     if isinstance(value, bool) or value is None:
         raise invalid(f"expected a number, got {kind_of(value)}")
@@ -84,14 +87,14 @@ def _number(value: Any) -> float:
 
 def whole_number(value: Any) -> int:
     """A whole number from 20000000, 2e7 or "2e7"; a pydantic error otherwise."""
-    x = _number(value)
+    x = real_number(value)
     if not x.is_integer():
         raise invalid(f"must be a whole number, got {show(value)}")
     return int(x)
 
 
 #: A finite float (from a number or a numeric string), SI.
-Real = Annotated[float, BeforeValidator(_number)]
+Real = Annotated[float, BeforeValidator(real_number)]
 #: A whole number (from 20000000, 2e7 or "2e7").
 Whole = Annotated[int, BeforeValidator(whole_number)]
 Positive = Annotated[Real, Field(gt=0)]
@@ -101,7 +104,7 @@ NonNegative = Annotated[Real, Field(ge=0)]
 def as_number(value: Any, path: str, fix: str) -> float:
     """A finite float from a number or a numeric string; :class:`SceneError` at ``path`` otherwise."""
     try:
-        return _number(value)
+        return real_number(value)
     except PydanticCustomError as err:
         raise SceneError(path, err.context["problem"], fix) from None
 
