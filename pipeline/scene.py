@@ -33,15 +33,13 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from pydantic import ValidationError
-
-from .schema.errors import SceneError, from_validation_error, kind_of, show, suggest
+from .schema.errors import SceneError, kind_of, show, suggest
 from .schema.models import (
     DEFAULT_SIGN_WIDTH, INITIAL_KINDS, MODELS, SIGN_LAWS, THICK_DISK_RATIO, Disk, Dissipation, Friction, Initial,
     Scene, Solver,
 )
 from .schema.paths import set_path, split_path
-from .schema.types import as_number
+from .schema.types import as_number, validate
 from .schema.yamlio import parse_yaml, read_yaml
 
 __all__ = [
@@ -88,10 +86,7 @@ def scene_from_dict(data: Mapping, *, name: str) -> Scene:
     if given is not None and given != name:
         raise SceneError("name", f"{show(given)} does not match the scene's name {name!r}",
                          "remove the key or make the two agree")
-    try:
-        return Scene.model_validate({**data, "name": name})
-    except ValidationError as err:
-        raise from_validation_error(err, Scene) from None
+    return validate(Scene, {**data, "name": name})
 
 
 # ------------------------------------------------------------------------- files

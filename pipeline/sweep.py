@@ -53,14 +53,15 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import AfterValidator, BeforeValidator, Field, ValidationError, field_validator, model_validator
+from pydantic import AfterValidator, BeforeValidator, Field, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from .io import atomic_path, write_json
 from .scene import Scene, SceneError, load_scene, scene_from_dict
-from .schema.errors import from_validation_error, invalid, show
+from .schema.errors import invalid, show
 from .schema.paths import get_path, set_path
-from .schema.types import Block, Positive, Whole, field, real_number, vector
+from .schema.types import Block, Positive, Whole, block, field, real_number, validate, vector
+from .schema.walk import fields_of
 from .schema.yamlio import read_yaml
 
 __all__ = ["DEFAULT_OUTPUTS", "OUTPUTS", "SweepPlan", "Table", "plan_sweep", "run_sweep"]
@@ -263,6 +264,7 @@ OutputName = Annotated[str, AfterValidator(_known_output)]
 Range = Annotated[Any, BeforeValidator(_range)]
 
 
+@block
 class RandomDraws(Block):
     """``random:``: ``n`` scenes, every key drawn (seeded by ``seed``) from its range."""
 
@@ -272,6 +274,7 @@ class RandomDraws(Block):
                                      min_length=1)
 
 
+@block
 class SweepSpec(Block):
     """A sweep SPEC (see the module docstring), validated; ``grid`` or ``random``, not both."""
 
@@ -379,11 +382,7 @@ def plan_sweep(spec):
     """Validate a SPEC (file or mapping) into a :class:`SweepPlan`; SceneError names the bad field."""
     data, source = _load_spec(spec)
     try:
-        try:
-            validated = SweepSpec.model_validate(data)
-        except ValidationError as err:
-            raise from_validation_error(err, SweepSpec) from None
-        return _plan(validated, source)
+        return _plan(validate(SweepSpec, data), source)
     except SceneError as err:
         if source is not None and err.source is None:
             raise SceneError(str(err), source=str(source)) from None
@@ -427,7 +426,7 @@ def _plan(spec, source):
     for key, value in spec.set.items():
         _set(base_data, key, value, f"set.{key}")
     if extra_mu:
-        mu = list(base_data.get("mu") or Scene.model_fields["mu"].default)
+        mu = list(base_data.get("mu") or fields_of(Scene)["mu"].default)
         mu += [m for m in extra_mu if not any(math.isclose(m, float(x)) for x in mu if isinstance(x, numbers.Real))]
         base_data["mu"] = mu
 
@@ -460,7 +459,7 @@ def _plan(spec, source):
         values.append({key: get_path(resolved, key) for key, _, _ in combo})
 
     return SweepPlan(name=name, scenes=scenes, axes=axes, values=values, outputs=outputs, fs=spec.fs,
-                     plot=spec.plot, kind=kind, spec=spec.model_dump(mode="json", exclude_unset=True),
+                     plot=spec.plot, kind=kind, spec=spec.to_dict(),
                      out=spec.out)
 
 

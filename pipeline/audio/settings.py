@@ -3,10 +3,10 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BeforeValidator, ValidationError, field_validator
+from pydantic import BeforeValidator, field_validator
 
-from ..schema.errors import SceneError, from_validation_error, invalid, kind_of
-from ..schema.types import Block, Positive, Real, Whole, field, whole_number
+from ..schema.errors import SceneError, invalid, kind_of
+from ..schema.types import Block, Positive, Real, Whole, block, field, validate, whole_number
 from .wav import SAMPLE_RATES, SUBTYPES
 
 __all__ = ["KINDS", "Audio", "audio_settings"]
@@ -15,6 +15,7 @@ __all__ = ["KINDS", "Audio", "audio_settings"]
 KINDS = ("physical", "pitch", "audification")
 
 
+@block
 class Audio(Block):
     """The scene's ``audio:`` settings, with the defaults filled in.
 
@@ -65,6 +66,6 @@ def audio_settings(audio: Any) -> Audio:
         raise SceneError("audio", f"expected a mapping of settings, got {kind_of(audio)}",
                          "write audio: {kinds: [physical, pitch], sample_rate: 48000, ...}")
     try:
-        return Audio.model_validate(audio)
-    except ValidationError as err:
-        raise from_validation_error(err, Audio).within(None, "audio.") from None
+        return validate(Audio, audio)
+    except SceneError as err:
+        raise err.within(None, "audio.") from None

@@ -12,11 +12,11 @@ import difflib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticCustomError
 
-from .walk import Place, choices, constraints, models_of, strip_optional, tag
+from .walk import Place, choices, constraints, fields_of, models_of, strip_optional, tag
 
 __all__ = ["SceneError", "did_you_mean", "from_validation_error", "invalid", "kind_of", "show", "suggest"]
 
@@ -160,13 +160,13 @@ def _unknown_key(place: Place) -> tuple[str, str]:
     union = place.union
     members = models_of(union.annotation) if union is not None else []
     if len(place.owner) == 1 and place.owner[0] in members:
-        kind, keys = tag(place.owner[0], union.discriminator), list(place.owner[0].model_fields)
-        every = list(dict.fromkeys(k for m in members for k in m.model_fields))
+        kind, keys = tag(place.owner[0], union.discriminator), list(fields_of(place.owner[0]))
+        every = list(dict.fromkeys(k for m in members for k in fields_of(m)))
         if key in every:
             used = ", ".join(k for k in keys if k != union.discriminator)
             return f"not used by {union.discriminator} '{kind}'", f"remove it ({kind} takes {used})"
         return "unknown key", did_you_mean(key, every)
-    return "unknown key", did_you_mean(key, list(dict.fromkeys(k for m in place.owner for k in m.model_fields)))
+    return "unknown key", did_you_mean(key, list(dict.fromkeys(k for m in place.owner for k in fields_of(m))))
 
 
 def _describe(error: dict, place: Place) -> tuple[str, str | None]:
@@ -178,7 +178,7 @@ def _describe(error: dict, place: Place) -> tuple[str, str | None]:
         return ctx["problem"], ctx.get("fix", place.fix)
     if kind == "missing":
         return "missing", fix
-    if kind == "extra_forbidden":
+    if kind in ("extra_forbidden", "unexpected_keyword_argument"):
         return _unknown_key(place)
     if kind in ("union_tag_invalid", "union_tag_not_found"):
         discriminator = place.field.discriminator
@@ -187,7 +187,7 @@ def _describe(error: dict, place: Place) -> tuple[str, str | None]:
         given = value.get(discriminator) if isinstance(value, Mapping) else None
         fix = f"give one of {', '.join(repr(t) for t in tags)}"
         return ("missing", fix) if given is None else _unknown_value(given, tags, fix)
-    if kind in ("model_type", "model_attributes_type", "dict_type"):
+    if kind in ("model_type", "model_attributes_type", "dataclass_type", "dataclass_args_type", "dict_type"):
         return f"expected a mapping, got {kind_of(value)}", fix
     if kind in ("list_type", "tuple_type"):
         return f"expected a list, got {kind_of(value)}", fix
@@ -214,14 +214,15 @@ def _unknown_value(value: Any, allowed: Sequence[Any], fix: str | None) -> tuple
     return f"unknown value {show(value)}", f"did you mean '{guess}'? ({fix})" if guess else fix
 
 
-def from_validation_error(err: ValidationError, model: type[BaseModel]) -> SceneError:
+def from_validation_error(err: ValidationError, model: type) -> SceneError:
     """The :class:`SceneError` line of the first problem in ``err`` (raised validating ``model``).
 
     An unknown key is reported before anything else: a misspelt key is usually also the
     reason why another one is missing.
     """
     errors = err.errors(include_url=False)
-    first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
+    unknown = ("extra_forbidden", "unexpected_keyword_argument")
+    first = next((e for e in errors if e["type"] in unknown), errors[0])
     place = Place(model).walk(first["loc"])
     problem, fix = _describe(first, place)
     return SceneError(place.path, problem, fix)

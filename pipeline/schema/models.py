@@ -5,7 +5,8 @@ A scene is :class:`Scene`: the disk (:class:`Disk`), its dissipation
 ``kind``), the treatment of sgn() (:class:`Friction`), the integrator
 (:class:`Solver`), and the free-form ``analysis`` and ``audio`` settings the later
 stages read. Each field's description is the fix shown when its value is wrong; each
-default is written here once.
+default is written here once. The models are frozen pydantic dataclasses
+(:func:`.types.block`): ``dataclasses.replace(scene, t_end=1.0)`` is a validated copy.
 """
 from __future__ import annotations
 
@@ -20,8 +21,8 @@ from ..physics.friction import DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH, SIGN_LAWS
 from ..physics.initial import rolling_velocity
 from ..physics.parameters import MODELS
 from .errors import invalid, show
-from .types import Block, Free, NonNegative, Positive, Real, Whole, field, vector
-from .walk import tag
+from .types import Block, Free, NonNegative, Positive, Real, Whole, block, field, vector
+from .walk import fields_of, tag
 
 __all__ = [
     "DEFAULT_SIGN_WIDTH", "INITIAL_KINDS", "MODELS", "SIGN_LAWS", "THICK_DISK_RATIO",
@@ -38,6 +39,7 @@ def _choices(values) -> str:
     return ", ".join(repr(v) for v in values)
 
 
+@block
 class Disk(Block):
     """Material and geometry: E (Pa), rho (kg/m^3), nu (-), R (m), c (thickness, m)."""
 
@@ -69,6 +71,7 @@ class Disk(Block):
         return math.sqrt(arg)
 
 
+@block
 class Dissipation(Block):
     """Dissipative moments d = (d1, d2, d3) in N m (Eq. 11) and structural damping beta, kg/s."""
 
@@ -79,6 +82,7 @@ class Dissipation(Block):
 # ------------------------------------------------------------------------ the start
 
 
+@block
 class Start(Block):
     """How a run starts; :data:`InitialStart` is one of its kinds.
 
@@ -90,9 +94,10 @@ class Start(Block):
     def __getattr__(self, name: str) -> Any:
         if name in START_FIELDS:
             return None
-        return super().__getattr__(name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
 
+@block
 class _Tilted(Start):
     """The fields of a start given by angles: the tilt, the contact point and phi, psi."""
 
@@ -103,6 +108,7 @@ class _Tilted(Start):
     psi_deg: Real = field("give the spin angle psi in degrees, e.g. 0", 0.0)
 
 
+@block
 class PseudosteadyStart(_Tilted):
     """The pseudosteady motion at tilt theta_deg with parameter b (m), contact point P (m)."""
 
@@ -110,6 +116,7 @@ class PseudosteadyStart(_Tilted):
     b: Real = field("give the pseudosteady parameter b in m, e.g. 0", 0.0)
 
 
+@block
 class AxisSpinStart(_Tilted):
     """A spin omega (rad/s) about the axis from the contact point P to the centre."""
 
@@ -124,6 +131,7 @@ class AxisSpinStart(_Tilted):
         return omega
 
 
+@block
 class StateStart(Start):
     """A full state: q = (x1, y1, z1, phi, theta, psi, w1) and qdot, SI and radians."""
 
@@ -145,7 +153,7 @@ InitialStart = Annotated[Union[PseudosteadyStart, AxisSpinStart, StateStart], Fi
 _START = TypeAdapter(InitialStart)
 _KINDS = (PseudosteadyStart, AxisSpinStart, StateStart)
 INITIAL_KINDS = tuple(tag(m, "kind") for m in _KINDS)
-START_FIELDS = frozenset(name for m in _KINDS for name in m.model_fields)
+START_FIELDS = frozenset(name for m in _KINDS for name in fields_of(m))
 
 
 def Initial(**fields: Any) -> Start:  # noqa: N802 -- stands for the union of the start kinds
@@ -159,6 +167,7 @@ def Initial(**fields: Any) -> Start:  # noqa: N802 -- stands for the union of th
 # ------------------------------------------------------------------------- the rest
 
 
+@block
 class Friction(Block):
     """Treatment of sgn() in Eq. (11): a law in SIGN_LAWS and its width (rad/s)."""
 
@@ -167,6 +176,7 @@ class Friction(Block):
                             DEFAULT_SIGN_WIDTH)
 
 
+@block
 class Solver(Block):
     """Integrator settings: rtol, fs (Hz; None = chosen from the disk), stop angle (deg), step cap,
     and the method (``auto``: DOP853, switching to Rodas5P where the motion is stiff)."""
@@ -180,6 +190,7 @@ class Solver(Block):
     method: Literal[tuple(SOLVER_METHODS)] = field("choose auto, dop853 or rodas5p", "auto")
 
 
+@block
 class Scene(Block):
     """One fully resolved, validated scene (all SI).
 

@@ -11,10 +11,8 @@ import copy
 import re
 from typing import Any
 
-from pydantic import BaseModel
-
 from .errors import SceneError, did_you_mean, kind_of
-from .walk import Place, shape
+from .walk import Place, fields_of, shape
 
 __all__ = ["get_path", "set_path", "split_path"]
 
@@ -51,7 +49,7 @@ def split_path(key: Any) -> list[tuple[str | int, str]]:
     return steps
 
 
-def set_path(data: dict, key: str, value: Any, *, schema: type[BaseModel]) -> None:
+def set_path(data: dict, key: str, value: Any, *, schema: type) -> None:
     """Set ``data[key]`` (a deep copy of ``value``) in place, ``key`` a dotted path.
 
     Parameters
@@ -110,7 +108,7 @@ def set_path(data: dict, key: str, value: Any, *, schema: type[BaseModel]) -> No
 
 def _keys(place: Place) -> list[str]:
     """The keys the model(s) at ``place`` take."""
-    return list(dict.fromkeys(k for m in place.owner for k in m.model_fields))
+    return list(dict.fromkeys(k for m in place.owner for k in fields_of(m)))
 
 
 def get_path(data: Any, key: str) -> Any:

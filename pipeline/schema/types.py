@@ -1,7 +1,10 @@
 """The building blocks of the schema: the base model and the value types.
 
-* :class:`Block` -- the base of every model: unknown keys refused, frozen, no nan/inf, and
-  a key whose value is ``null`` counts as absent (so its default applies);
+* :func:`block` and :class:`Block` -- every model is a frozen, keyword-only pydantic
+  dataclass (so ``dataclasses.replace`` gives a validated copy) deriving from ``Block``:
+  unknown keys refused, no nan/inf, and a key whose value is ``null`` counts as absent (so
+  its default applies); :func:`validate` turns a mapping into one, or raises the
+  :class:`~.errors.SceneError` line;
 * :data:`Real` -- a finite float, also from a string ``float()`` reads (YAML 1.1 loads
   ``193e9`` and ``1.5e3`` as strings);
 * :data:`Whole` -- a whole number, also from ``2e7`` or ``"2e7"``;
@@ -16,36 +19,54 @@ import numbers
 from collections.abc import Mapping, Sequence
 from typing import Annotated, Any
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
-from pydantic_core import PydanticCustomError
+from pydantic import BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+from pydantic.dataclasses import dataclass
+from pydantic_core import ArgsKwargs, PydanticCustomError
 
-from .errors import SceneError, invalid, kind_of, show
+from .errors import SceneError, from_validation_error, invalid, kind_of, show
 
 __all__ = [
-    "Block", "Free", "NonNegative", "Positive", "Real", "Whole", "as_number", "field", "real_number", "vector",
-    "whole_number",
+    "Block", "Free", "NonNegative", "Positive", "Real", "Whole", "as_number", "block", "field", "real_number",
+    "validate", "vector", "whole_number",
 ]
 
 
-class Block(BaseModel):
-    """Base of every schema model: frozen, unknown keys refused, no nan/inf, null = absent."""
+def block(cls: type) -> type:
+    """Make ``cls`` a schema model: a frozen, keyword-only pydantic dataclass that refuses
+    unknown keys and nan/inf (every model of the schema is decorated so, deriving from Block)."""
+    return dataclass(cls, config=ConfigDict(extra="forbid", allow_inf_nan=False), frozen=True, kw_only=True)
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+@block
+class Block:
+    """Base of every schema model: a key whose value is null counts as absent."""
 
     @model_validator(mode="before")
     @classmethod
     def _null_is_absent(cls, data: Any) -> Any:
+        if isinstance(data, ArgsKwargs):        # called as cls(...)
+            return ArgsKwargs(data.args, {k: v for k, v in (data.kwargs or {}).items() if v is not None})
         if isinstance(data, Mapping):
             return {key: value for key, value in data.items() if value is not None}
         return data
 
-    def __setattr__(self, name: str, value: Any) -> None:
-        # as a frozen dataclass does (pydantic would raise its ValidationError)
-        raise AttributeError(f"{type(self).__name__} is frozen: use model_copy(update={{{name!r}: ...}})")
-
     def to_dict(self) -> dict:
         """The block as plain JSON-serialisable data (lists, not tuples); it validates back to itself."""
-        return self.model_dump(mode="json")
+        return self.__pydantic_serializer__.to_python(self, mode="json")
+
+
+def validate(cls: type, data: Any) -> Any:
+    """``data`` (a mapping) validated into the schema model ``cls``.
+
+    Raises
+    ------
+    SceneError
+        The first problem, as its one line (:func:`~.errors.from_validation_error`).
+    """
+    try:
+        return cls.__pydantic_validator__.validate_python(data)
+    except ValidationError as err:
+        raise from_validation_error(err, cls) from None
 
 
 def field(fix: str, default: Any = ..., *, rule: str | None = None, **constraints: Any) -> Any:

@@ -14,10 +14,10 @@ import typing
 from collections.abc import Sequence
 from typing import Any
 
-from pydantic import BaseModel
+from pydantic.dataclasses import is_pydantic_dataclass
 from pydantic.fields import FieldInfo
 
-__all__ = ["Place", "choices", "constraints", "models_of", "shape", "strip_optional", "tag"]
+__all__ = ["Place", "choices", "constraints", "fields_of", "models_of", "shape", "strip_optional", "tag"]
 
 _PART = re.compile(r"\[([^\]]*)\]|([^.\[\]]+)")
 
@@ -35,20 +35,29 @@ def _is_union(annotation: Any) -> bool:
     return typing.get_origin(annotation) in (typing.Union, types.UnionType)
 
 
-def models_of(annotation: Any) -> list[type[BaseModel]]:
+def _is_model(annotation: Any) -> bool:
+    return isinstance(annotation, type) and is_pydantic_dataclass(annotation)
+
+
+def fields_of(model: type) -> dict[str, FieldInfo]:
+    """The fields of a schema model, name -> FieldInfo, in order."""
+    return model.__pydantic_fields__
+
+
+def models_of(annotation: Any) -> list[type]:
     """The models an annotation stands for: one, the members of a union of models, or none."""
     annotation = strip_optional(annotation)
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+    if _is_model(annotation):
         return [annotation]
     members = typing.get_args(annotation) if _is_union(annotation) else ()
-    if members and all(isinstance(m, type) and issubclass(m, BaseModel) for m in members):
+    if members and all(_is_model(m) for m in members):
         return list(members)
     return []
 
 
-def tag(model: type[BaseModel], discriminator: str) -> str:
+def tag(model: type, discriminator: str) -> str:
     """The discriminator value of a union member (its ``Literal`` field)."""
-    return typing.get_args(model.model_fields[discriminator].annotation)[0]
+    return typing.get_args(fields_of(model)[discriminator].annotation)[0]
 
 
 def choices(field: FieldInfo | None) -> list[Any]:
@@ -102,7 +111,7 @@ class Place:
         True once a step named a key the schema does not have.
     """
 
-    def __init__(self, root: type[BaseModel]):
+    def __init__(self, root: type):
         self.path = ""
         self.models = [root]
         self.owner = [root]
@@ -126,7 +135,7 @@ class Place:
             return
         self.path = f"{self.path}.{part}" if self.path else str(part)
         self.owner = self.models
-        self.field = next((m.model_fields[part] for m in self.models if part in m.model_fields), None)
+        self.field = next((fields_of(m)[part] for m in self.models if part in fields_of(m)), None)
         if self.field is None:
             self.lost = True
             return
