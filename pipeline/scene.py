@@ -73,8 +73,22 @@ PAPER_SCENE_NAME = "pseudosteady"
 def scene_from_dict(data: Mapping, *, name: str) -> Scene:
     """Validate one raw scene mapping (as loaded from YAML) into a :class:`Scene`.
 
-    Raises :class:`SceneError` on the first problem; warns (UserWarning) for a thick
-    disk, c/R > 0.1.
+    Parameters
+    ----------
+    data : mapping
+        The scene; a ``name:`` key in it must agree with ``name``.
+    name : str
+        The scene's name.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    SceneError
+        The first problem, as one line naming the field. A thick disk (c/R > 0.1) is a
+        UserWarning, not an error.
     """
     if not isinstance(data, Mapping):
         raise SceneError("", f"a scene must be a mapping, got {kind_of(data)}",
@@ -174,10 +188,25 @@ def load_scene(ref: str | os.PathLike, *, params: str | os.PathLike = "params.ya
                overrides: Sequence[str] = ()) -> Scene:
     """Load and validate one scene.
 
-    ``ref`` is a path to an existing YAML file holding one scene (its name is its
-    ``name:`` key, else the file's stem), or the name of a scene in ``params``.
-    ``overrides`` are ``key.path=value`` strings (value parsed as YAML) applied to the
-    raw mapping before validation.
+    Parameters
+    ----------
+    ref : str or path-like
+        A YAML file holding one scene (its name is its ``name:`` key, else the file's
+        stem), or the name of a scene in ``params``.
+    params : str or path-like
+        The params file whose ``scenes:`` hold the named scenes.
+    overrides : sequence of str
+        ``key.path=value`` strings (the CLI's ``--set``; value parsed as YAML) applied to
+        the raw mapping before validation.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    SceneError
+        One line naming the file (or the ``--set`` that caused it) and the field.
     """
     if isinstance(overrides, str):
         overrides = (overrides,)
