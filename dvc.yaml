@@ -17,6 +17,7 @@ stages:
         - pipeline/io.py
         - pipeline/physics
         - pipeline/scene.py
+        - pipeline/schema
         - pipeline/simulation.py
         - pipeline/stages/__init__.py
         - pipeline/stages/common.py
@@ -66,6 +67,7 @@ stages:
         - pipeline/physics/linearize.py
         - pipeline/physics/parameters.py
         - pipeline/scene.py
+        - pipeline/schema
         - pipeline/stages/__init__.py
         - pipeline/stages/analyze.py
         - pipeline/stages/common.py
@@ -116,6 +118,7 @@ stages:
         - pipeline/physics/linearize.py
         - pipeline/physics/parameters.py
         - pipeline/scene.py
+        - pipeline/schema
         - pipeline/stages/__init__.py
         - pipeline/stages/analyze.py
         - pipeline/stages/common.py
@@ -162,6 +165,7 @@ stages:
         - pipeline/report/__init__.py
         - pipeline/report/figures.py
         - pipeline/scene.py
+        - pipeline/schema
         - pipeline/stages/__init__.py
         - pipeline/stages/analyze.py
         - pipeline/stages/common.py
@@ -194,6 +198,7 @@ stages:
       - pipeline/report/figures.py
       - pipeline/report/html.py
       - pipeline/scene.py
+      - pipeline/schema
       - pipeline/stages/__init__.py
       - pipeline/stages/analyze.py
       - pipeline/stages/common.py
