@@ -60,6 +60,7 @@ __all__ = [
     "as_number",
     "load_scene",
     "paper_scene",
+    "project_scene",
     "scene_from_dict",
     "scene_names",
 ]
@@ -260,12 +261,12 @@ def load_scene(ref: str | os.PathLike, *, params: str | os.PathLike = "params.ya
 
 
 @functools.cache
-def _paper_scene() -> dict:
+def _project_scene(name: str) -> dict:
     if not PROJECT_PARAMS.is_file():
-        raise SceneError(str(PROJECT_PARAMS), "params file not found (the paper's scene is its "
-                         f"scenes.{PAPER_SCENE_NAME})",
+        raise SceneError(str(PROJECT_PARAMS), f"params file not found (the project's scenes, {name} among "
+                         f"them, are its scenes: the paper's is scenes.{PAPER_SCENE_NAME})",
                          "use a source checkout of euler-disk (or an editable install: pip install -e .)")
-    scene = load_scene(PAPER_SCENE_NAME, params=PROJECT_PARAMS).to_dict()
+    scene = load_scene(name, params=PROJECT_PARAMS).to_dict()
     del scene["name"]
     return scene
 
@@ -273,8 +274,19 @@ def _paper_scene() -> dict:
 def paper_scene(**changes: Any) -> dict:
     """The paper's pseudosteady scene as a plain resolved mapping (no ``name``), with ``changes``.
 
+    :func:`project_scene` of ``scenes.pseudosteady``.
+    """
+    return project_scene(PAPER_SCENE_NAME, **changes)
+
+
+def project_scene(name: str, /, **changes: Any) -> dict:
+    """One of the project's scenes (``PROJECT_PARAMS``) as a plain resolved mapping, with ``changes``.
+
     Parameters
     ----------
+    name : str
+        The scene's name in ``PROJECT_PARAMS`` (``pseudosteady``, ``soft``, ``nonsteady``,
+        ``conservative``).
     **changes
         Top-level keys of the scene to change. A mapping value is merged into the
         section key by key (``disk={"E": 96.5e9}``), except ``initial``, which is
@@ -283,7 +295,7 @@ def paper_scene(**changes: Any) -> dict:
     Returns
     -------
     dict
-        A fresh copy of ``PROJECT_PARAMS`` ``scenes.pseudosteady``, resolved (every key
+        A fresh copy of ``PROJECT_PARAMS`` ``scenes.<name>``, resolved (every key
         spelled out, SI floats), with the changes; not validated after them.
 
     Raises
@@ -291,7 +303,7 @@ def paper_scene(**changes: Any) -> dict:
     SceneError
         When ``PROJECT_PARAMS`` is not there (an installed, non-editable package).
     """
-    data = copy.deepcopy(_paper_scene())
+    data = copy.deepcopy(_project_scene(name))
     for key, value in changes.items():
         if isinstance(value, Mapping) and isinstance(data.get(key), dict) and key != "initial":
             data[key] = {**data[key], **copy.deepcopy(dict(value))}

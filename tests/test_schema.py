@@ -135,12 +135,12 @@ def test_the_paper_scene_is_the_projects_pseudosteady_scene():
 def test_the_paper_scene_without_params_yaml_names_the_file(tmp_path, monkeypatch):
     missing = tmp_path / "params.yaml"
     monkeypatch.setattr(scene_module, "PROJECT_PARAMS", missing)
-    scene_module._paper_scene.cache_clear()
+    scene_module._project_scene.cache_clear()
     try:
         with pytest.raises(SceneError, match=rf"^{missing}: params file not found .*scenes\.pseudosteady"):
             paper_scene()
     finally:
-        scene_module._paper_scene.cache_clear()
+        scene_module._project_scene.cache_clear()
 
 
 def test_one_dotted_path_setter_for_set_and_sweeps():

@@ -23,7 +23,7 @@ from ...integrate.steppers import CompiledStepper, ScipyStepper
 from ...physics import parameters as P
 from ...physics.dynamics import dynamics_at as _dynamics_at
 from ...simulation import DISK_BINDINGS, disk_problem, integrate_disk, simulate, trajectory
-from .plan import BENCH_SCENES, OURS, with_rtol
+from .plan import OURS, bench_scene_data, with_rtol
 from .runs import first_run_ours
 from .timing import time_rounds
 
@@ -203,7 +203,7 @@ def compile_times(first_call_s, *, cold=True):
     out = {"this_process_s": first_call_s, "cold_compile_s": None, "cached_load_s": None}
     if not cold:
         return out
-    scene = dict(BENCH_SCENES["smooth"], t_end=0.01)
+    scene = dict(bench_scene_data("smooth"), t_end=0.01)
     code = _COMPILE_SNIPPET.format(scene=scene)
     with tempfile.TemporaryDirectory(prefix="euler-disk-bench-cache-") as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)

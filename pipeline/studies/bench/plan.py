@@ -2,35 +2,23 @@
 import copy
 import dataclasses
 
-from ...scene import Scene, scene_from_dict
+from ...scene import Scene, project_scene, scene_from_dict
 
 
-PAPER_DISK = {"E": 193e9, "rho": 7860, "nu": 0.30, "R": 0.5, "c": 0.01}
-
-
-_PSEUDOSTEADY_START = {"kind": "pseudosteady", "theta_deg": 20, "b": 0.0, "P": [1.0, 1.0], "phi_deg": 0, "psi_deg": 0}
-
-
-#: The benchmark scenes, as scene dicts (:func:`pipeline.scene.scene_from_dict`).
+#: The benchmark scenes: which of the project's scenes (``params.yaml``) each varies, and how
+#: (:func:`pipeline.scene.project_scene`).
 BENCH_SCENES = {
-    "pseudosteady": {
-        "disk": PAPER_DISK, "g": 9.81, "dissipation": {"d": [30, 3, 0], "beta": 100},
-        "initial": _PSEUDOSTEADY_START, "t_end": 16.0,
-    },
-    "nonsteady": {
-        "disk": PAPER_DISK, "g": 9.81, "dissipation": {"d": [15, 1.5, 0], "beta": 100},
-        "initial": {"kind": "axis_spin", "theta_deg": 20, "omega": -1.5, "P": [1.0, 1.0], "phi_deg": 0, "psi_deg": 0},
-        "t_end": 16.0,
-    },
-    "smooth": {
-        "disk": PAPER_DISK, "g": 9.81, "dissipation": {"d": [30, 3, 0], "beta": 100},
-        "initial": _PSEUDOSTEADY_START, "t_end": 8.0, "friction": {"sign": "smooth", "width": 0.1},
-    },
-    "pseudosteady_exact": {
-        "disk": PAPER_DISK, "g": 9.81, "dissipation": {"d": [30, 3, 0], "beta": 100},
-        "initial": _PSEUDOSTEADY_START, "t_end": 16.0, "friction": {"sign": "exact"},
-    },
+    "pseudosteady": ("pseudosteady", {}),
+    "nonsteady": ("nonsteady", {}),
+    "smooth": ("pseudosteady", {"t_end": 8.0, "friction": {"sign": "smooth", "width": 0.1}}),
+    "pseudosteady_exact": ("pseudosteady", {"friction": {"sign": "exact"}}),
 }
+
+
+def bench_scene_data(name):
+    """The benchmark scene ``name`` as a plain scene mapping."""
+    base, changes = BENCH_SCENES[name]
+    return project_scene(base, **changes)
 
 
 #: The project's integrator as the scene asks (``solver.method``, default ``auto``), and the
@@ -118,7 +106,7 @@ def bench_scenes(scenes=None, *, quick=False):
             if isinstance(s, Scene):
                 items.append((s.name, s))
             elif s in BENCH_SCENES:
-                items.append((s, BENCH_SCENES[s]))
+                items.append((s, bench_scene_data(s)))
             else:
                 raise ValueError(f"scenes: unknown benchmark scene {s!r}; choose from {sorted(BENCH_SCENES)}")
     out = {}

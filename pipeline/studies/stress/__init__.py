@@ -58,12 +58,12 @@ from .friction_law import converged_widths, friction_law_section
 from .fuzz import ENERGY_CLOSURE_TOL, fuzz_scene, fuzz_section, run_fuzz_scene, summarize_fuzz
 from .long_run import long_run_section
 from .run import run_stress
-from .scenes import PAPER_SCENE, PAPER_VARIANTS, paper_scene, rel_distance
+from .scenes import VARIANTS, paper_scene, rel_distance
 from .stiffness import handover, stiffness_section
 from .tolerance import tolerance_section
 
 __all__ = [
-    "ENERGY_CLOSURE_TOL", "PAPER_SCENE", "PAPER_VARIANTS", "converged_widths", "end_of_motion_section",
+    "ENERGY_CLOSURE_TOL", "VARIANTS", "converged_widths", "end_of_motion_section",
     "friction_law_section", "fuzz_scene", "fuzz_section", "handover", "long_run_section", "paper_scene",
     "rel_distance", "run_fuzz_scene", "run_stress", "stiffness_section", "summarize_fuzz", "tolerance_section",
 ]

@@ -12,7 +12,7 @@ from ...analysis.measure import measure
 from ...physics.friction import DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH
 from ...scene import SceneError, scene_from_dict
 from ...simulation import default_sample_rate, simulate
-from .scenes import PAPER_MASS, PAPER_MGR, finite_run, say_to
+from .scenes import finite_run, paper_scales, say_to
 
 
 FUZZ_FS_CAP = 5000.0
@@ -45,9 +45,10 @@ def fuzz_scene(seed, index):
     nu = float(rng.uniform(0.0, 0.49))
     theta = float(rng.uniform(3.0, 85.0))
     mass = rho * c * math.pi * R ** 2
-    d_scale = mass * 9.81 * R / PAPER_MGR
+    paper_mass, paper_mgr = paper_scales()
+    d_scale = mass * 9.81 * R / paper_mgr
     d = [float(u * m * d_scale) for u, m in zip(rng.uniform(0, 1, 3), (45.0, 4.5, 1.5))]
-    beta = float(rng.uniform(0, 200.0) * mass / PAPER_MASS)
+    beta = float(rng.uniform(0, 200.0) * mass / paper_mass)
     common = {"theta_deg": theta, "P": [float(v) for v in rng.uniform(-1, 1, 2)],
               "phi_deg": float(rng.uniform(0, 360)), "psi_deg": float(rng.uniform(0, 360))}
     if rng.uniform() < 0.5:

@@ -1,58 +1,31 @@
 """The stress study's scenes (variations of the paper's) and what every section shares."""
-import copy
 import math
 import warnings
 
 import numpy as np
 
-from ...physics.friction import DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH
-from ...scene import PAPER_SCENE as PAPER_BASE
-from ...scene import scene_from_dict
+from ...scene import project_scene, scene_from_dict
 
 
-#: The paper's pseudosteady scene with its solver settings spelled out; every stress scene is a
-#: variation of it.
-PAPER_SCENE = {
-    **copy.deepcopy(PAPER_BASE),
-    "model": "flexible",
-    "friction": {"sign": "smooth", "width": DEFAULT_SIGN_WIDTH},
-    "solver": {"rtol": 1e-10, "fs": None, "theta_min_deg": 1.0, "max_steps": 20_000_000, "method": "auto"},
-}
-
-
-PAPER_MASS = 7860 * 0.01 * math.pi * 0.5 ** 2      # kg
-
-
-PAPER_MGR = PAPER_MASS * 9.81 * 0.5                # N m, scale of the dissipative moments
-
-
-#: The variations of the paper scene named in the README.
-PAPER_VARIANTS = {
-    "pseudosteady": {},
-    "soft": {"disk": {"E": 96.5e9}},
-    "nonsteady": {"dissipation": {"d": [15, 1.5, 0]},
-                  "initial": {"kind": "axis_spin", "theta_deg": 20, "omega": -1.5, "P": [1.0, 1.0],
-                              "phi_deg": 0, "psi_deg": 0}},
-    "conservative": {"dissipation": {"d": [0, 0, 0], "beta": 0}},
-}
-
-
-def merge(base, changes):
-    out = copy.deepcopy(base)
-    for key, value in changes.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict) and key != "initial":
-            out[key] = merge(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
+#: The project's scenes (``params.yaml``) the stress study varies: the paper's four.
+VARIANTS = ("pseudosteady", "soft", "nonsteady", "conservative")
 
 
 def paper_scene(variant="pseudosteady", name=None, **changes):
-    """A validated :class:`~pipeline.scene.Scene`: a paper variant with nested ``changes``."""
-    data = merge(merge(PAPER_SCENE, PAPER_VARIANTS[variant]), changes)
+    """A validated :class:`~pipeline.scene.Scene`: the project's scene ``variant`` with ``changes``.
+
+    ``changes`` as in :func:`pipeline.scene.project_scene` (a mapping is merged key by key
+    into its section, ``initial`` replaced whole).
+    """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        return scene_from_dict(data, name=name or variant)
+        return scene_from_dict(project_scene(variant, **changes), name=name or variant)
+
+
+def paper_scales():
+    """``(m, m g R)`` of the paper's disk, kg and N m: the scales of the dissipation the fuzz draws."""
+    scene = paper_scene()
+    return scene.disk.mass, scene.disk.mass * scene.g * scene.disk.R
 
 
 def rel_distance(a, b, names, *, start=0.0):
