@@ -11,7 +11,9 @@ from pipeline.audio.plate import free_plate_modes
 from pipeline.audio.wav import read_mono
 from pipeline.scene import SceneError
 from pipeline.stages import run_analyze, run_simulate
-from pipeline.stages.render import AUDIO, FILENAMES, audio_settings, default_transpose, run_render
+from pipeline.audio.renders import default_transpose
+from pipeline.audio.settings import audio_settings
+from pipeline.stages.render import AUDIO, FILENAMES, run_render
 
 from conftest import make_scene
 

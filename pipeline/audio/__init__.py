@@ -3,7 +3,9 @@
 * :mod:`.plate` -- free circular plate eigenvalues, mode shapes and frequencies;
 * :mod:`.synthesis` -- band-limited resampling, modal synthesis, phase-continuous tones;
 * :mod:`.wav` -- fades, -1 dBFS peak normalisation, atomic 24-bit / float WAV writes;
-* :mod:`.check` -- pyin pitch check, spectral centroid, envelope rhythm of written files.
+* :mod:`.check` -- pyin pitch check, spectral centroid, envelope rhythm of written files;
+* :mod:`.renders` -- the physical, pitch and audification renders of a run;
+* :mod:`.settings` -- the render settings (the scene's ``audio`` block).
 
 The stage that uses them is :func:`pipeline.stages.render.run_render`.
 """
