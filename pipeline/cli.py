@@ -191,7 +191,7 @@ def cmd_docs(args):
 
 
 def cmd_sweep(args):
-    from .sweep import run_sweep
+    from .studies.sweep import run_sweep
 
     out = Path(args.output or Path("reports") / "sweep" / Path(args.spec).stem)
     table = run_sweep(args.spec, out=out, scheduler=args.scheduler, workers=args.workers, progress=_print_progress)

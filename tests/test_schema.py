@@ -7,7 +7,7 @@ from pipeline import scene as scene_module
 from pipeline.audio.settings import Audio, audio_settings
 from pipeline.scene import PAPER_SCENE, Disk, SceneError, load_scene, paper_scene, scene_from_dict
 from pipeline.schema.paths import get_path, set_path, split_path
-from pipeline.sweep import plan_sweep
+from pipeline.studies.sweep import plan_sweep
 
 from conftest import with_changes
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.scene import SceneError
-from pipeline.sweep import plan_sweep, run_sweep
+from pipeline.studies.sweep import plan_sweep, run_sweep
 
 from conftest import make_scene
 

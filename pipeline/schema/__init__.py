@@ -9,7 +9,7 @@
 * :mod:`.walk` -- what a dotted path names in a model.
 
 :mod:`pipeline.scene` loads scenes with them; :mod:`pipeline.audio.settings` and
-:mod:`pipeline.sweep` define their own models on the same base.
+:mod:`pipeline.studies.sweep` define their own models on the same base.
 """
 from .errors import SceneError, from_validation_error
 from .models import Scene
