@@ -316,7 +316,7 @@ def build_parser():
     ben = sub.add_parser("bench", help="work-precision benchmark against scipy's solve_ivp on the same RHS",
                          description="Tolerance sweeps of the project's integrator and of scipy's solve_ivp "
                                      "(RK45, DOP853, Radau, LSODA) on the same compiled right-hand side, against "
-                                     "a tight reference; writes OUT/work_precision.json and .png (~25 min).")
+                                     "a tight reference; writes OUT/work_precision.json and .png (tens of minutes; --quick about one).")
     _study_options(ben, "reports/bench")
     ben.add_argument("--repeats", type=int, default=5, metavar="N", help="timed runs per point (default 5)")
     ben.set_defaults(func=cmd_bench)
@@ -324,7 +324,7 @@ def build_parser():
     stress = sub.add_parser("stress", help="stability study: friction law, tolerance, long runs, stiffness, fuzz",
                             description="Friction-law and tolerance convergence, a 100 s conservative run, the end "
                                         "of the paper's motions, stiffness across fidelity levels and a fuzz of "
-                                        "random scenes; writes OUT/summary.json, plots and OUT/index.html (~1-2 min).")
+                                        "random scenes; writes OUT/summary.json, plots and OUT/index.html (minutes).")
     _study_options(stress, "reports/stress")
     stress.add_argument("--fuzz", type=int, default=200, metavar="N", help="random scenes (default 200)")
     stress.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the fuzz (default 0)")

@@ -88,3 +88,9 @@ def _plain(value):
     if isinstance(value, np.integer):
         return int(value)
     return value
+
+
+def write_png(fig, path, *, dpi):
+    """A matplotlib ``Figure`` as a PNG at ``dpi`` (dots per inch), written atomically."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)

@@ -168,5 +168,3 @@ def test_a_scipy_run_past_its_wall_cap_is_stopped_and_scored_invalid():
     assert pt.row["stop_reason"] == "failed: over the wall cap"
     ref = bench.first_run_ours(scene, 1e-10).signals
     assert not bench.score(pt.row, pt.signals, ref)["valid"]
-
-

@@ -1,4 +1,4 @@
-"""Frequency tracks of synthetic rolling-disk signals (pipeline.spectral).
+"""Frequency tracks of synthetic rolling-disk signals (pipeline.analysis.spectral).
 
 The signals are sampled at 2000 Hz for 15 s: a forced chirp rising 2 -> 20 Hz like
 f(t) = 2 (1 - t/16.5)^-n (n = ln 10 / ln 11, so f(15) = 20 Hz exactly, phase integrated
@@ -113,7 +113,7 @@ def test_bending_tone_is_recovered_under_the_chirp_and_offset(disk):
 # --------------------------------------------------------------------------- bias and resolution
 
 # (signal, truth, tracker) -> (bound on |bias|, bound on scatter), Hz. Measured values are in the
-# module docstring of pipeline.spectral; the bounds are about 3x the measurement (bias of the
+# module docstring of pipeline.analysis.spectral; the bounds are about 3x the measurement (bias of the
 # noisy tone: 3 standard errors of a median over ~75 independent frames).
 CASES = {
     "tone/track_frequency": (pure_tone, lambda t: TONE_HZ + 0 * t,

@@ -2,7 +2,7 @@
 
 Forced frequency
     The slow vibration of w1 about its drifting static sag (and of Fz and |F_t|) is
-    followed by :func:`pipeline.spectral.track_adaptive`: a Gaussian window of
+    followed by :func:`pipeline.analysis.spectral.track_adaptive`: a Gaussian window of
     ``FORCED_CYCLES`` cycles of the local guess ``|psi'| / 2 pi``, searching
     ``guess * (1 +- FORCED_BAND)``. The band is wide (0.4x to 1.6x psi') so that the
     measurement does not presuppose the paper's claim that the forced frequency *is*
@@ -60,7 +60,7 @@ def on_grid(track, t):
 
 
 def forced_track(x, fs, guess):
-    """Forced-frequency track of ``x`` from the first frames on (:class:`pipeline.spectral.Track`).
+    """Forced-frequency track of ``x`` from the first frames on (:class:`pipeline.analysis.spectral.Track`).
 
     ``FORCED_CYCLES``-cycle windows, preceded by ``START_CYCLES``-cycle windows for the
     frames before the first of them (see the module docstring).

@@ -60,7 +60,7 @@ ESTIMATORS = ("tracker", "instantaneous", "phase_advance", "fft")
 
 
 def natural_track(s, fs, band_hz):
-    """Bending-mode track of w1 (:class:`pipeline.spectral.Track`, Hz and m).
+    """Bending-mode track of w1 (:class:`pipeline.analysis.spectral.Track`, Hz and m).
 
     Two passes: the wide band ``band_hz`` = (low, high), Hz, finds the mode in the frames
     where it rings clearly (local SNR at or above the median); the track is then redone
@@ -203,7 +203,7 @@ def phase_estimates(s, fs, in_phase, centre_hz, *, track=None, whole_run=False):
     centre_hz : float
         Where the phase's mode is looked for (band-pass centre, tracker band, span
         lengths), Hz.
-    track : pipeline.spectral.Track, keyword-only
+    track : pipeline.analysis.spectral.Track, keyword-only
         The bending-mode track to take the tracker's frames from (default: one tracked
         within ``NATURAL_REFINE`` of ``centre_hz``).
     whole_run : bool, keyword-only
@@ -278,7 +278,7 @@ def natural_summary(s, fs, track, *, stick, references, predicted):
         Trajectory signals (``t``, ``w1``).
     fs : float
         Sample rate, Hz.
-    track : pipeline.spectral.Track
+    track : pipeline.analysis.spectral.Track
         The bending-mode track of w1 (:func:`natural_track`): the whole run is measured
         around its median.
     stick : ndarray of bool, shape (n,)

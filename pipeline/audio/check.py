@@ -102,7 +102,7 @@ def track_check(wav_path, intended_t, intended_hz, *, tolerance_cents=TOLERANCE_
 
     For fast glides (an audification), where pyin's frames, which must hold several
     periods of the lowest pitch, smear the glide (~45 cents on a pure tone gliding
-    30 -> 108 Hz in 1 s). :func:`pipeline.spectral.track_adaptive` follows the intended
+    30 -> 108 Hz in 1 s). :func:`pipeline.analysis.spectral.track_adaptive` follows the intended
     track (window 8 cycles of it, search within +-30 %, i.e. +-450 cents, so a 20-cent
     agreement is a measurement, not an echo of the guess), frames every 10 ms or 1/500 of
     the file. The file is first decimated to at least 16 x the highest intended frequency.
@@ -117,7 +117,7 @@ def track_check(wav_path, intended_t, intended_hz, *, tolerance_cents=TOLERANCE_
     if q > 1:
         y = signal.resample_poly(y, 1, q)
     sr_a = sr / q
-    settings = {"method": "pipeline.spectral.track_adaptive", "analysis_rate_hz": sr_a,
+    settings = {"method": "pipeline.analysis.spectral.track_adaptive", "analysis_rate_hz": sr_a,
                 "tolerance_cents": tolerance_cents}
     try:
         track = track_adaptive(y, sr_a, f_guess=(intended_t, intended_hz), hop_s=max(0.01, y.size / sr_a / 500))

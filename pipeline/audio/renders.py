@@ -50,12 +50,10 @@ from .synthesis import harmonic_tone, modal_synthesis, to_audio_rate
 #: Default transposition rule: smallest power of two putting the median forced frequency here.
 PITCH_TARGET_HZ = 200.0
 
-
 HARMONICS = 4
 
 
 LOUDNESS_FLOOR = 0.1
-
 
 INTENDED_RATE_HZ = 100.0
 

@@ -173,25 +173,27 @@ def run(problem, stepper, *, progress=None):
 
     tick = time.perf_counter()
     stepper.begin()
-    system.start(y, p)
-    pieces = [(0, p.copy())]
-    segments = dict.fromkeys(system.segment_kinds, 0)
-    chatter = ChatterGuard()
-    t, h, k, reason = 0.0, 0.0, 0, None
-    while reason is None:
-        status, t, h, k = stepper.advance(problem, t, y, h, p, k, samples)
-        if status >= first_switch:
-            segments[system.switch(status - first_switch, y, p)] += 1
-            pieces.append((k, p.copy()))
-            if chatter.switched(t):
-                reason = "friction_chatter"
-        elif status >= rk.EVENT0:
-            reason = system.event_names[status - rk.EVENT0]
-        elif status != rk.PAUSED:
-            reason = stepper.reason(status)
-        if progress is not None:
-            progress(t, problem.t_end)
-    run_s = time.perf_counter() - tick
-    stepper.end()
+    try:  # the stepper releases what it holds (scipy's warning capture) whatever ends the run
+        system.start(y, p)
+        pieces = [(0, p.copy())]
+        segments = dict.fromkeys(system.segment_kinds, 0)
+        chatter = ChatterGuard()
+        t, h, k, reason = 0.0, 0.0, 0, None
+        while reason is None:
+            status, t, h, k = stepper.advance(problem, t, y, h, p, k, samples)
+            if status >= first_switch:
+                segments[system.switch(status - first_switch, y, p)] += 1
+                pieces.append((k, p.copy()))
+                if chatter.switched(t):
+                    reason = "friction_chatter"
+            elif status >= rk.EVENT0:
+                reason = system.event_names[status - rk.EVENT0]
+            elif status != rk.PAUSED:
+                reason = stepper.reason(status)
+            if progress is not None:
+                progress(t, problem.t_end)
+        run_s = time.perf_counter() - tick
+    finally:
+        stepper.end()
     return Solution(y=samples[:k], stop_reason=reason, t_stop=float(t), y_stop=y, pieces=pieces,
                     segments=segments, stats=stepper.counters(), compile_s=compile_s, run_s=run_s)

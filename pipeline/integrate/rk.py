@@ -242,8 +242,8 @@ def event_trial(lo, hi, g_lo, g_hi, bisect):
 
     The secant's zero (regula falsi; the loop halves the value kept at an end that stays twice
     in a row, the Illinois modification, so both ends close in superlinearly), or the midpoint
-    when ``bisect`` or the secant leaves the bracket. About 10 evaluations locate a crossing to
-    :data:`EVENT_RESOLUTION`, where bisection took 47.
+    when ``bisect`` or the secant leaves the bracket: a crossing is located to
+    :data:`EVENT_RESOLUTION` in several times fewer evaluations than by bisection.
     """
     if not bisect and g_lo > g_hi:
         x = lo + (hi - lo) * (g_lo / (g_lo - g_hi))

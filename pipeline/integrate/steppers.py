@@ -199,7 +199,9 @@ class ScipyStepper:
                 y[:] = ys[:, -1]
         else:
             self.message = seg.message
-            status, t = FAILED, float(ts[-1]) if ts.size else t
+            status = FAILED
+            if ts.size:
+                t, y[:] = float(ts[-1]), ys[:, -1]
         samples[k:k + ts.size] = ys.T
         return status, t, h, k + ts.size
 

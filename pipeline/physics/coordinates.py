@@ -14,9 +14,7 @@ the knee spans ~c in u instead of w in theta'. The stiffness is unchanged (an ei
 not depend on the coordinates), but over a Rosenbrock step the d1 term is nearly linear in u
 where in theta' it bends across the knee within the step, and an error in u is an error
 c / w times smaller in theta'. The map is exact and monotone; only the state the integrator
-sees changes, not the equations. On the paper's scene, when it was introduced, Fz's largest
-error at the default rtol 1e-10 fell from 6.9e-6 to 1.4e-8, and a largest error of 1e-6 took
-rtol 1e-7 instead of ~5e-12.
+sees changes, not the equations (what it buys in accuracy: ``docs/numerics.md``).
 ``c = KNEE_SPREAD sqrt(g / R)`` (the disk's rolling rate; the parameter ``KNEE``); with the exact law,
 or d1 = 0, c = 0 and u is theta' itself.
 

@@ -10,12 +10,11 @@ import numpy as np
 
 from ..analysis.frequencies import rigid_nutation_ratio
 from ..analysis.natural import instantaneous_frequency, stick_mask
-from ..io import atomic_path, read_json
+from ..io import read_json, write_png
 from ..physics.kinematics import contact_path
 from ..report import figures
 from .analyze import load_run
 from .common import AUDIO, SUMMARY, TRACKS, prepare_output_dir
-
 
 
 def planned_figures(run_dir):
@@ -49,11 +48,6 @@ def planned_figures(run_dir):
         stem = Path(entry["path"]).stem
         plan.append((f"spectrogram_{stem}.png", f"spectrogram of {entry['path']} ({entry['kind']})"))
     return plan
-
-
-def _save(fig, path):
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=90)
 
 
 def _draw(name, s, record, tracks, summary, run_dir):
@@ -176,6 +170,6 @@ def run_report(run_dir, out_dir):
     summary = read_json(Path(run_dir) / SUMMARY)
     written = []
     for name, _ in planned_figures(run_dir):
-        _save(_draw(name, s, record, tracks, summary, run_dir), out_dir / name)
+        write_png(_draw(name, s, record, tracks, summary, run_dir), out_dir / name, dpi=90)
         written.append(name)
     return written

@@ -6,7 +6,7 @@ time of several runs, and right-hand-side evaluations). The curves error-vs-time
 error-vs-evaluations are the SciML-style work-precision diagram.
 
 * **Scenes** (:data:`BENCH_SCENES`): the paper's pseudosteady scene (16 s requested; it
-  stops at theta = 1 deg, ~15.23 s), the paper's nonsteady scene (axis spin omega = -1.5,
+  stops at theta = 1 deg), the paper's nonsteady scene (axis spin omega = -1.5,
   d = [15, 1.5, 0], 16 s), a smooth-friction scene (pseudosteady start, friction width
   0.1 rad/s, 8 s) and the paper's pseudosteady scene under the exact friction law (scipy
   then runs the same chain of friction segments: both go through

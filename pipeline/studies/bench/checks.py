@@ -48,7 +48,8 @@ def memory_check(scene, *, tolerances=(1e-6, 1e-12)):
     are allocated by numba, a few kB whatever the step count, and are not traced.
     """
     for stepper in (CompiledStepper(integrate_disk), ScipyStepper("DOP853")):  # load the kernels untraced
-        driver.run(disk_problem(dataclasses.replace(scene, t_end=1e-3)), stepper)
+        warm = disk_problem(dataclasses.replace(scene, t_end=1e-3))
+        trajectory(warm, driver.run(warm, stepper))
     n = disk_problem(scene).n_samples
     out = {"method": "tracemalloc peak of Python/numpy allocations during one call (numba's fixed-size "
                      "work arrays inside the compiled loop are not traced)",
@@ -230,10 +231,10 @@ def machine_info():
         pass
     return {"python": platform.python_version(), "platform": platform.platform(), "cpu": cpu,
             "cpu_count": os.cpu_count(), "numpy": np.__version__, "scipy": scipy.__version__,
-            "numba": numba.__version__, "load_average_start": _load_average()}
+            "numba": numba.__version__, "load_average_start": load_average()}
 
 
-def _load_average():
+def load_average():
     try:
         return list(os.getloadavg())
     except OSError:

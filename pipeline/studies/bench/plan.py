@@ -28,31 +28,26 @@ OURS, OURS_EXPLICIT = "ours", "ours_dop853"
 
 PROJECT_METHODS = {OURS: None, OURS_EXPLICIT: "dop853"}
 
-
 SCIPY_METHODS = ("RK45", "DOP853", "Radau", "LSODA")
 
 
 METHODS = tuple(PROJECT_METHODS) + SCIPY_METHODS
-
 
 REF_RTOL = 1e-13            # the project's reference run
 
 
 SELF_CHECK_RTOL = 3e-14     # its self-convergence check
 
-
 DOP853_CHECK_RTOL = 1e-13   # scipy DOP853 check (same tableau, independent code)
 
 
 RADAU_CHECK_RTOL = 1e-12    # scipy Radau check (independent method; the slowest run of the benchmark)
-
 
 QUICK_RADAU_CHECK_RTOL = 1e-11
 
 
 #: Skip a method's remaining (tighter) tolerances once one of its runs took longer, s.
 SCIPY_CAP_S = 30.0
-
 
 QUICK_SCIPY_CAP_S = 10.0
 
@@ -62,20 +57,17 @@ QUICK_SCIPY_CAP_S = 10.0
 #: hours.
 SCIPY_RUN_CAP_S = 180.0
 
-
 QUICK_SCIPY_RUN_CAP_S = 30.0
 
 
 QUICK_T_END = 0.5
-
 
 _DECADES = [10.0 ** -k for k in range(3, 13)]            # 1e-3 .. 1e-12
 
 
 _HALF_DECADES = [10.0 ** (-k / 2) for k in range(6, 25)]  # 1e-3, 3.2e-4, ..., 1e-12
 
-
-#: Tolerance grids of the full run (chosen to keep it within ~15 min on 2 cores).
+#: Tolerance grids of the full run (each method as far as it goes in a bounded time).
 FULL_TOLERANCES = {
     OURS: _HALF_DECADES,
     OURS_EXPLICIT: _DECADES,

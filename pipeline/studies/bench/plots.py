@@ -1,5 +1,5 @@
 """The work-precision figure."""
-from ...io import atomic_path
+from ...io import write_png
 from .plan import OURS, OURS_EXPLICIT
 from .scoring import TARGETS
 
@@ -45,5 +45,4 @@ def plot(result, path):
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=9, frameon=False)
     fig.suptitle("Work-precision: error vs cost (shaded: below the reference's error estimate)", fontsize=10)
     fig.tight_layout(rect=(0, 0.04, 1, 1))
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
+    write_png(fig, path, dpi=110)

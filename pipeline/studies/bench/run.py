@@ -7,8 +7,9 @@ from pathlib import Path
 
 from ...io import write_json
 from ...simulation import simulate
-from .checks import _load_average, compile_times, kernel_profile, linearity_check, machine_info, memory_check
-from .plan import FULL_TOLERANCES, METHODS, QUICK_SCIPY_CAP_S, QUICK_SCIPY_RUN_CAP_S, QUICK_TOLERANCES, REF_RTOL, SCIPY_CAP_S, SCIPY_RUN_CAP_S, bench_scenes
+from .checks import compile_times, kernel_profile, linearity_check, load_average, machine_info, memory_check
+from .plan import (FULL_TOLERANCES, METHODS, QUICK_SCIPY_CAP_S, QUICK_SCIPY_RUN_CAP_S, QUICK_TOLERANCES, REF_RTOL,
+                   SCIPY_CAP_S, SCIPY_RUN_CAP_S, bench_scenes)
 from .plots import plot
 from .scoring import ERROR_SIGNALS, MIN_SPAN, TARGETS, target_key
 from .work_precision import bench_scene
@@ -157,7 +158,7 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
     say("compile times")
     result["compile_s"] = compile_times(first_call_s, cold=not quick)
     result["total_s"] = time.perf_counter() - started
-    result["machine"]["load_average_end"] = _load_average()
+    result["machine"]["load_average_end"] = load_average()
 
     write_json(out_dir / "work_precision.json", result)
     plot(result, out_dir / "work_precision.png")

@@ -10,7 +10,6 @@ from .plan import OURS, SCIPY_METHODS
 
 ERROR_SIGNALS = ("theta", "phidot", "w1", "Fz")
 
-
 TARGETS = (1e-4, 1e-6, 1e-8)
 
 

@@ -7,7 +7,6 @@ import statistics
 #: Short runs of ours are repeated until they add up to this, s (at most OURS_MAX_RUNS runs).
 OURS_MIN_TOTAL_S = 0.25
 
-
 OURS_MAX_RUNS = 25
 
 

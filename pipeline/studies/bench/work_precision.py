@@ -1,6 +1,7 @@
 """One scene's work-precision sweep: every method over its tolerances, scored and timed."""
 from ...simulation import sample_rate
-from .plan import METHODS, OURS, OURS_EXPLICIT, PROJECT_METHODS, QUICK_SCIPY_CAP_S, QUICK_SCIPY_RUN_CAP_S, SCIPY_CAP_S, SCIPY_METHODS, SCIPY_RUN_CAP_S
+from .plan import (METHODS, OURS, OURS_EXPLICIT, PROJECT_METHODS, QUICK_SCIPY_CAP_S, QUICK_SCIPY_RUN_CAP_S,
+                   SCIPY_CAP_S, SCIPY_METHODS, SCIPY_RUN_CAP_S)
 from .runs import first_run_ours, first_run_scipy, reference
 from .scoring import TARGETS, cost_at_error, score, speedups, target_key
 from .timing import set_medians, time_rounds

@@ -1,8 +1,9 @@
 """Stress tests of the simulator: convergence, long runs, end of motion, stiffness, fuzzing.
 
-:func:`run_stress` (``run.py``) runs six sections and writes ``summary.json``, one PNG per section and
-``index.html`` (the numbers and the figures, :mod:`pipeline.report.stress_page`) into ``out_dir``. It prints nothing; each step
-is reported to the optional ``progress`` callback as one line of text.
+:func:`run_stress` (``run.py``) runs six sections and writes ``summary.json``, one PNG per
+section and ``index.html`` (the numbers and the figures, :mod:`pipeline.report.stress_page`)
+into ``out_dir``. It prints nothing; each step is reported to the optional ``progress``
+callback as one line of text.
 
 Sections (every run is bounded by ``solver.max_steps``, so none can hang):
 
@@ -28,7 +29,7 @@ Sections (every run is bounded by ``solver.max_steps``, so none can hang):
   ends the run): stop reason, stop time, the last theta and phi', whether every sample is
   finite.
 * **stiffness** -- E from 1e8 to 1e12 Pa (plus the paper's steel) for each fidelity level
-  (flexible, quasistatic, rigid), 4 s at fs 500, with the paper's friction width (1e-5) and a
+  (flexible, quasistatic, rigid), 4 s at fs 500, with the paper's friction width (1e-7) and a
   smooth one (0.1): cost (steps, RHS evaluations, run time) and the distance of each model's
   theta, phi' and Fz from the flexible run's. A model's ``error`` is the largest of theta,
   phi' and Fz over the second half of the run (``Fz_late``: the flexible run starts with
@@ -58,12 +59,12 @@ from .friction_law import converged_widths, friction_law_section
 from .fuzz import ENERGY_CLOSURE_TOL, fuzz_scene, fuzz_section, run_fuzz_scene, summarize_fuzz
 from .long_run import long_run_section
 from .run import run_stress
-from .scenes import VARIANTS, paper_scene, rel_distance
+from .scenes import rel_distance, variant_scene
 from .stiffness import handover, stiffness_section
 from .tolerance import tolerance_section
 
 __all__ = [
-    "ENERGY_CLOSURE_TOL", "VARIANTS", "converged_widths", "end_of_motion_section",
-    "friction_law_section", "fuzz_scene", "fuzz_section", "handover", "long_run_section", "paper_scene",
+    "ENERGY_CLOSURE_TOL", "converged_widths", "end_of_motion_section",
+    "friction_law_section", "fuzz_scene", "fuzz_section", "handover", "long_run_section", "variant_scene",
     "rel_distance", "run_fuzz_scene", "run_stress", "stiffness_section", "summarize_fuzz", "tolerance_section",
 ]

@@ -5,7 +5,7 @@ import time
 import numpy as np
 
 from ...simulation import simulate
-from .scenes import finite_run, paper_scene, say_to
+from .scenes import finite_run, variant_scene, say_to
 
 
 def _why(reason, traj, theta_min_deg):
@@ -31,7 +31,7 @@ def end_of_motion_section(*, quick=False, progress=None):
     rows = []
     for variant in ("pseudosteady", "soft", "nonsteady"):
         for theta_min, max_steps in cases:
-            scene = paper_scene(variant, t_end=t_end, solver={"theta_min_deg": theta_min, "max_steps": max_steps})
+            scene = variant_scene(variant, t_end=t_end, solver={"theta_min_deg": theta_min, "max_steps": max_steps})
             tick = time.perf_counter()
             traj = simulate(scene)
             wall = time.perf_counter() - tick

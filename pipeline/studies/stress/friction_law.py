@@ -1,17 +1,15 @@
 """Friction-law convergence: the answer as the width of the sgn() regularisation shrinks."""
 from ...simulation import simulate
-from .scenes import paper_scene, rel_distance, say_to
+from .scenes import variant_scene, rel_distance, say_to
 from .tolerance import REF_RTOL
 
 
 FRICTION_SIGNALS = ("theta", "phidot", "Fz")
 
-
 CONVERGENCE_LEVELS = (1e-3, 1e-6)
 
 
 FULL_WIDTHS = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
-
 
 QUICK_WIDTHS = (1e-1, 1e-2, 1e-3)
 
@@ -21,10 +19,10 @@ def friction_law_section(*, quick=False, progress=None):
     say = say_to(progress)
     widths = QUICK_WIDTHS if quick else FULL_WIDTHS
     t_end = 4.0 if quick else 16.0
-    limit = simulate(paper_scene(t_end=t_end, friction={"sign": "exact"}, solver={"rtol": REF_RTOL}))
+    limit = simulate(variant_scene(t_end=t_end, friction={"sign": "exact"}, solver={"rtol": REF_RTOL}))
     rows, previous = [], None
     for width in widths:
-        scene = paper_scene(t_end=t_end, friction={"width": width})
+        scene = variant_scene(t_end=t_end, friction={"width": width})
         traj = simulate(scene)
         row = {"width": width, "max_rel_change": None, "per_signal": None, "steps": traj.stats["steps"],
                "rhs_evaluations": traj.stats["rhs_evaluations"], "implicit_steps": traj.stats["implicit_steps"],

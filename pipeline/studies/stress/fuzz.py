@@ -17,7 +17,6 @@ from .scenes import finite_run, paper_scales, say_to
 
 FUZZ_FS_CAP = 5000.0
 
-
 FUZZ_MAX_STEPS = 400_000
 
 

@@ -3,14 +3,14 @@ import numpy as np
 
 from ... import physics
 from ...simulation import budget_checks, simulate
-from .scenes import finite_run, paper_scene, say_to
+from .scenes import finite_run, variant_scene, say_to
 
 
 def long_run_section(*, quick=False, progress=None, windows=200):
     """Conservative scene: energy drift and constraint residuals, overall and over time."""
     say = say_to(progress)
     t_end = 5.0 if quick else 100.0
-    scene = paper_scene("conservative", t_end=t_end)
+    scene = variant_scene("conservative", t_end=t_end)
     traj = simulate(scene)
     s = traj.signals
     energy = s["energy"]

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from ...io import atomic_path
+from ...io import write_png
 from .friction_law import CONVERGENCE_LEVELS
 from .fuzz import ENERGY_CLOSURE_TOL
 from .stiffness import HANDOVER_ERROR, MODELS
@@ -19,8 +19,7 @@ def new_figure(*args, figsize, **kwargs):
 
 def save_figure(fig, path):
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
+    write_png(fig, path, dpi=100)
 
 
 def plot_friction(section, path):

@@ -10,7 +10,7 @@ from .friction_law import friction_law_section
 from .fuzz import fuzz_section
 from .long_run import long_run_section
 from .plots import plot_end_of_motion, plot_friction, plot_fuzz, plot_long_run, plot_stiffness, plot_tolerance
-from .scenes import paper_scene, say_to
+from .scenes import variant_scene, say_to
 from .stiffness import stiffness_section
 from .tolerance import tolerance_section
 
@@ -44,7 +44,7 @@ def run_stress(*, out_dir="reports/stress", quick=False, n_fuzz=200, seed=0, pro
     if quick:
         n_fuzz = min(n_fuzz, 3)
 
-    warm = simulate(paper_scene(t_end=0.01))
+    warm = simulate(variant_scene(t_end=0.01))
     say(f"kernel ready in {warm.stats['compile_s']:.1f} s")
     timings = {}
 

@@ -7,11 +7,7 @@ import numpy as np
 from ...scene import project_scene, scene_from_dict
 
 
-#: The project's scenes (``params.yaml``) the stress study varies: the paper's four.
-VARIANTS = ("pseudosteady", "soft", "nonsteady", "conservative")
-
-
-def paper_scene(variant="pseudosteady", name=None, **changes):
+def variant_scene(variant="pseudosteady", name=None, **changes):
     """A validated :class:`~pipeline.scene.Scene`: the project's scene ``variant`` with ``changes``.
 
     ``changes`` as in :func:`pipeline.scene.project_scene` (a mapping is merged key by key
@@ -24,7 +20,7 @@ def paper_scene(variant="pseudosteady", name=None, **changes):
 
 def paper_scales():
     """``(m, m g R)`` of the paper's disk, kg and N m: the scales of the dissipation the fuzz draws."""
-    scene = paper_scene()
+    scene = variant_scene()
     return scene.disk.mass, scene.disk.mass * scene.g * scene.disk.R
 
 

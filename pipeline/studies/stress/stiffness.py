@@ -6,17 +6,15 @@ import numpy as np
 from ... import physics
 from ...physics.friction import DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH
 from ...simulation import simulate
-from .scenes import finite_run, paper_scene, rel_distance, say_to
+from .scenes import finite_run, variant_scene, rel_distance, say_to
 
 
 FULL_E = (1e8, 3e8, 1e9, 3e9, 1e10, 3e10, 1e11, 193e9, 3e11, 1e12)
-
 
 QUICK_E = (1e9, 1e11)
 
 
 MODELS = ("flexible", "quasistatic", "rigid")
-
 
 STIFFNESS_WIDTHS = (DEFAULT_SIGN_WIDTH, 0.1)   # the default sharp law, and a smooth one
 
@@ -35,7 +33,7 @@ def stiffness_section(*, quick=False, progress=None, repeats=None, widths=STIFFN
         for E in values:
             flexible = None
             for model in MODELS:
-                scene = paper_scene(t_end=t_end, model=model, disk={"E": E}, friction={"width": width},
+                scene = variant_scene(t_end=t_end, model=model, disk={"E": E}, friction={"width": width},
                                     solver={"fs": fs, "max_steps": 5_000_000})
                 times = []
                 for _ in range(repeats):

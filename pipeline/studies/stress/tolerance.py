@@ -2,17 +2,15 @@
 import numpy as np
 
 from ...simulation import simulate
-from .scenes import paper_scene, rel_distance, say_to
+from .scenes import variant_scene, rel_distance, say_to
 
 
 TOLERANCE_SIGNALS = ("theta", "phidot", "w1", "Fz")
-
 
 FULL_RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
 
 
 QUICK_RTOLS = (1e-5, 1e-8)
-
 
 REF_RTOL = 1e-13
 
@@ -22,7 +20,7 @@ def tolerance_section(*, quick=False, progress=None):
     say = say_to(progress)
     rtols = QUICK_RTOLS if quick else FULL_RTOLS
     t_end = 2.0 if quick else 8.0
-    make = lambda rtol: paper_scene(t_end=t_end, friction={"width": 0.1}, solver={"rtol": rtol})
+    make = lambda rtol: variant_scene(t_end=t_end, friction={"width": 0.1}, solver={"rtol": rtol})
     ref = simulate(make(REF_RTOL))
     rows = []
     for rtol in rtols:

@@ -6,8 +6,7 @@ import numbers
 
 import numpy as np
 
-from ...io import atomic_path
-
+from ...io import write_png
 
 
 def plot_sweep(table, plan, path):
@@ -57,8 +56,7 @@ def plot_sweep(table, plan, path):
     ax.set_title(f"sweep '{plan.name}': {name} over {first} ({len(table)} scenes)", fontsize=10)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
+    write_png(fig, path, dpi=100)
     return name
 
 

@@ -19,9 +19,7 @@ from ...schema.types import Block, Positive, Whole, block, field, real_number, v
 from ...schema.yamlio import read_yaml
 
 
-
 DEFAULT_OUTPUTS = ("slip_onset_0.3", "forced_ratio_median", "natural_hz", "stop_reason", "t_stop")
-
 
 #: Named outputs: (section, key path) in the per-scene record; section "run" is the simulation.
 OUTPUTS = {

@@ -10,7 +10,6 @@ import numpy as np
 from ...io import atomic_path
 
 
-
 class Table:
     """Columns of equal length (a dict of name -> list), with row access; no pandas needed.
 
