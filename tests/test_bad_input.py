@@ -134,6 +134,32 @@ def test_malformed_yaml_names_the_file_and_line(capsys, workdir):
     check_refused(capsys, workdir, ["simulate", "broken.yaml", "-o", "out"], "broken.yaml")
 
 
+def _alias_bomb(levels, width=9):
+    """A few hundred bytes that expand to width**levels values."""
+    lines = [f"l0: &l0 [{', '.join(['x'] * width)}]"]
+    lines += [f"l{k}: &l{k} [{', '.join([f'*l{k - 1}'] * width)}]" for k in range(1, levels)]
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("text, problem", [
+    (_alias_bomb(7), "YAML of more than 100,000 values once its aliases are expanded"),
+    ("disk: " + "[" * 900 + "]" * 900 + "\n", "YAML nested deeper than 32 levels"),
+    ("a: &a [1, *a]\n", "YAML with a recursive alias"),
+    ("t_end: [" + "1, " * 400_000 + "1]\n", "a YAML file of more than 1,000,000 bytes"),
+], ids=["alias bomb", "deep nesting", "recursive alias", "oversized file"])
+def test_yaml_beyond_its_bounds_is_refused_in_one_line(capsys, workdir, text, problem):
+    """Inputs that would expand, recurse or parse for minutes stop at load, naming the file."""
+    (workdir / "bomb.yaml").write_text(text)
+    tick = time.perf_counter()
+    check_refused(capsys, workdir, ["simulate", "bomb.yaml", "-o", "out", "-q"], f"bomb.yaml: {problem}")
+    assert time.perf_counter() - tick < 5.0
+
+
+def test_a_deep_override_value_is_refused_in_one_line(capsys, workdir):
+    check_refused(capsys, workdir, ["simulate", "good", "-o", "out", "--set", "t_end=" + "[" * 50 + "]" * 50],
+                  "nested deeper than 32 levels")
+
+
 def test_thick_disk_is_a_warning_not_an_error(capsys, workdir):
     (workdir / "thick.yaml").write_text(yaml.safe_dump(changed("disk.c", 0.1)))
     assert main(["simulate", "thick.yaml", "-o", "thick", "-q"]) == 0

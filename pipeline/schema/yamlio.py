@@ -1,4 +1,9 @@
-"""Reading YAML the way the schema wants it: safe, duplicate keys refused, one-line errors."""
+"""Reading YAML the way the schema wants it: safe, bounded, duplicate keys refused, one-line errors.
+
+Bounded: a file of at most :data:`MAX_BYTES`, nested at most :data:`MAX_DEPTH` levels, and
+at most :data:`MAX_NODES` values once its aliases are expanded (a few hundred bytes of nested
+aliases expand to billions of values, which the validation and every writer would expand).
+"""
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,11 +13,63 @@ import yaml
 
 from .errors import SceneError
 
-__all__ = ["parse_yaml", "read_yaml"]
+__all__ = ["MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "parse_yaml", "read_yaml"]
+
+#: Largest YAML text read, bytes (the project's params.yaml is a few kB).
+MAX_BYTES = 1_000_000
+#: Deepest nesting of mappings and lists.
+MAX_DEPTH = 32
+#: Most values (scalars, lists, mappings) in a document, its aliases expanded.
+MAX_NODES = 100_000
+
+
+_SMALL = "give a scene or spec file of a few kB; large data does not belong in it"
+
+
+class _TooLarge(Exception):
+    """A document beyond one of the bounds; the message says which."""
+
+
+def _expanded_size(node, sizes):
+    """Values in ``node`` with every alias expanded (memoised by node: linear in the document)."""
+    key = id(node)
+    if key in sizes:
+        if sizes[key] is None:
+            raise _TooLarge("YAML with a recursive alias (a value that contains itself)")
+        return sizes[key]
+    sizes[key] = None
+    if isinstance(node, yaml.MappingNode):
+        size = 1 + sum(_expanded_size(k, sizes) + _expanded_size(v, sizes) for k, v in node.value)
+    elif isinstance(node, yaml.SequenceNode):
+        size = 1 + sum(_expanded_size(v, sizes) for v in node.value)
+    else:
+        size = 1
+    sizes[key] = size
+    return size
 
 
 class _Loader(yaml.SafeLoader):
-    """Safe loader that refuses duplicate keys (PyYAML silently keeps the last one)."""
+    """Safe loader that refuses duplicate keys (PyYAML silently keeps the last one) and documents
+    beyond :data:`MAX_DEPTH` or :data:`MAX_NODES`."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _TooLarge(f"YAML nested deeper than {MAX_DEPTH} levels")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def get_single_node(self):
+        node = super().get_single_node()
+        if node is not None and _expanded_size(node, {}) > MAX_NODES:
+            raise _TooLarge(f"YAML of more than {MAX_NODES:,} values once its aliases are expanded")
+        return node
 
 
 def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = False):
@@ -37,9 +94,15 @@ _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _constru
 
 
 def parse_yaml(text: str, where: str) -> Any:
-    """The data of YAML ``text``; :class:`SceneError` at ``where:<line>`` when it is malformed."""
+    """The data of YAML ``text``; :class:`SceneError` at ``where:<line>`` when it is malformed,
+    and at ``where`` when it is beyond the bounds of this module."""
+    if len(text) > MAX_BYTES:
+        raise SceneError(where, f"{len(text):,} characters of YAML (at most {MAX_BYTES:,})", _SMALL)
     try:
         return yaml.load(text, Loader=_Loader)
+    except _TooLarge as err:
+        raise SceneError(where, str(err), "write the values out plainly: no deep nesting, "
+                         "no aliases that multiply") from None
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         what = err.problem or err.context or "syntax error"
@@ -55,9 +118,13 @@ def parse_yaml(text: str, where: str) -> Any:
 def read_yaml(path: Path) -> Any:
     """The data of the YAML file ``path``; :class:`SceneError` naming the file otherwise."""
     try:
-        text = path.read_text(encoding="utf-8")
+        with path.open("rb") as stream:  # no more than the bound is read, whatever the file's size
+            raw = stream.read(MAX_BYTES + 1)
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as err:
         reason = getattr(err, "strerror", None) or str(err)
         raise SceneError(str(path), f"cannot read the file ({reason})",
                          "check the path and its permissions") from None
+    if len(raw) > MAX_BYTES:
+        raise SceneError(str(path), f"a YAML file of more than {MAX_BYTES:,} bytes", _SMALL)
     return parse_yaml(text, str(path))
