@@ -228,6 +228,20 @@ def positive_hz(text):
     return value
 
 
+def whole_number(low):
+    """argparse type of a count or seed: a whole number of at least ``low``."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or value < low:
+            raise argparse.ArgumentTypeError(f"expected a whole number of at least {low}, got {text!r}")
+        return value
+    parse.__name__ = f"whole number >= {low}"
+    return parse
+
+
 def _params_option(parser):
     parser.add_argument("--params", default=DEFAULT_PARAMS, metavar="FILE",
                         help=f"file with the project's scenes (default: {DEFAULT_PARAMS})")
@@ -318,7 +332,7 @@ def build_parser():
                                      "(RK45, DOP853, Radau, LSODA) on the same compiled right-hand side, against "
                                      "a tight reference; writes OUT/work_precision.json and .png (tens of minutes; --quick about one).")
     _study_options(ben, "reports/bench")
-    ben.add_argument("--repeats", type=int, default=5, metavar="N", help="timed runs per point (default 5)")
+    ben.add_argument("--repeats", type=whole_number(1), default=5, metavar="N", help="timed runs per point (default 5)")
     ben.set_defaults(func=cmd_bench)
 
     stress = sub.add_parser("stress", help="stability study: friction law, tolerance, long runs, stiffness, fuzz",
@@ -326,8 +340,8 @@ def build_parser():
                                         "of the paper's motions, stiffness across fidelity levels and a fuzz of "
                                         "random scenes; writes OUT/summary.json, plots and OUT/index.html (minutes).")
     _study_options(stress, "reports/stress")
-    stress.add_argument("--fuzz", type=int, default=200, metavar="N", help="random scenes (default 200)")
-    stress.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the fuzz (default 0)")
+    stress.add_argument("--fuzz", type=whole_number(0), default=200, metavar="N", help="random scenes (default 200)")
+    stress.add_argument("--seed", type=whole_number(0), default=0, metavar="S", help="seed of the fuzz (default 0)")
     stress.set_defaults(func=cmd_stress)
 
     docs = sub.add_parser("docs", help="write docs/benchmarks.md and the README's headline from reports/",
@@ -345,7 +359,7 @@ def build_parser():
     sweep.add_argument("-o", "--output", metavar="DIR", help="output folder (default: reports/sweep/<SPEC name>)")
     sweep.add_argument("--scheduler", metavar="ADDRESS",
                        help="a Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: local processes)")
-    sweep.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: cores)")
+    sweep.add_argument("--workers", type=whole_number(1), metavar="N", help="local worker processes (default: cores)")
     sweep.set_defaults(func=cmd_sweep)
 
     run = sub.add_parser("run", help="the whole pipeline on scenes of the params file, skipping up-to-date stages",

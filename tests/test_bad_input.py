@@ -121,6 +121,20 @@ def test_bad_command_line(capsys, workdir, argv, field):
     assert (workdir / "out" / "run.json").read_text() == "previous"
 
 
+@pytest.mark.parametrize("argv, option", [
+    (["stress", "--seed", "-1"], "--seed"),
+    (["stress", "--fuzz", "many"], "--fuzz"),
+    (["bench", "--repeats", "0"], "--repeats"),
+    (["sweep", "spec.yaml", "--workers", "0"], "--workers"),
+])
+def test_counts_and_seeds_are_whole_numbers_in_range(capsys, workdir, argv, option):
+    with pytest.raises(SystemExit) as caught:
+        main(argv + ["-o", "study"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert caught.value.code == 2 and len(err) == 1 and f"argument {option}: expected a whole number" in err[0], err
+    assert not (workdir / "study").exists()
+
+
 class _no_exit:
     def __enter__(self):
         return self

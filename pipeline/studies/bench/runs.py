@@ -7,7 +7,8 @@ import math
 from ...integrate import driver
 from ...integrate.steppers import ScipyStepper
 from ...simulation import disk_problem, simulate, trajectory
-from .plan import DOP853_CHECK_RTOL, QUICK_RADAU_CHECK_RTOL, RADAU_CHECK_RTOL, REF_RTOL, SELF_CHECK_RTOL, with_rtol
+from .plan import (DOP853_CHECK_RTOL, QUICK_RADAU_CHECK_RTOL, QUICK_SCIPY_RUN_CAP_S, RADAU_CHECK_RTOL, REF_RTOL,
+                   SCIPY_RUN_CAP_S, SELF_CHECK_RTOL, with_rtol)
 from .scoring import signal_errors
 from .timing import Point
 
@@ -83,7 +84,7 @@ def reference(scene, *, quick=False, progress=None):
                                   "error": max(errors.values()), "n_compared": n}
     for method, rtol in (("DOP853", DOP853_CHECK_RTOL),
                          ("Radau", QUICK_RADAU_CHECK_RTOL if quick else RADAU_CHECK_RTOL)):
-        check = run_scipy(scene, method, rtol)
+        check = run_scipy(scene, method, rtol, wall_cap=QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S)
         seconds = check.stats["run_s"]
         errors, n = signal_errors(check.signals, ref)
         checks[method] = {"method": f"scipy {method}", "rtol": rtol, "errors": errors, "error": max(errors.values()),
