@@ -10,7 +10,7 @@ import warnings
 from pathlib import Path
 
 from . import _numba_cache
-from .io import read_json
+from .io import check_target, read_json
 from .scene import SceneError, load_scene, scene_names
 from . import stages
 from .stages.common import (
@@ -141,6 +141,7 @@ def _fmt(x):
 def cmd_compare(args):
     a, b = Path(args.dir_a), Path(args.dir_b)
     out_file = Path(args.output or Path("reports") / "compare" / f"{b.name}_vs_{a.name}.json")
+    check_target(out_file)  # before any work: -o naming a folder or a device is refused at once
     _print_comparison(stages.run_compare(a, b, out_file), out_file)
 
 

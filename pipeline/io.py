@@ -3,27 +3,59 @@
 Every output goes to a temporary file in the destination folder, is flushed and
 fsync'ed, then renamed over the final name (``os.replace`` is atomic on POSIX).
 An interrupted run (SIGINT, SIGKILL) leaves at most a ``.tmp-*`` file that no stage
-and no DVC output path matches.
+and no DVC output path matches. Only a regular file (or a symbolic link, which the rename
+replaces without writing through it) is ever replaced: a directory, device, FIFO or socket at
+the target is refused with :class:`OutputError`.
 """
 import contextlib
 import json
 import os
+import stat
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-_UMASK = os.umask(0)
-os.umask(_UMASK)
+class OutputError(OSError):
+    """An output that cannot be written where it was asked for; one line with the fix."""
+
+
+def _kind(mode):
+    for test, name in ((stat.S_ISDIR, "a directory"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def check_target(path):
+    """Raise :class:`OutputError` unless ``path`` is absent, a regular file or a symbolic link."""
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot be written ({exc.strerror or exc}); choose another output path") from None
+    if not (stat.S_ISREG(mode) or stat.S_ISLNK(mode)):
+        raise OutputError(f"{path}: is {_kind(mode)}, not a file; give the path of a file to write")
 
 
 @contextlib.contextmanager
 def atomic_path(path):
-    """Yield a temporary path beside ``path``; on success, rename it to ``path``."""
+    """Yield a temporary path beside ``path``; on success, rename it to ``path``.
+
+    Raises
+    ------
+    OutputError
+        When ``path`` is a directory, device, FIFO or socket (:func:`check_target`).
+    """
     path = Path(path)
+    check_target(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.name}-")
     os.close(fd)
-    os.chmod(tmp, 0o666 & ~_UMASK)  # as an ordinary open() would create it, not mkstemp's 0600
+    umask = os.umask(0o022)  # read the process's umask (set back at once)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # as an ordinary open() would create it, not mkstemp's 0600
     try:
         yield Path(tmp)
         with open(tmp, "rb+") as fh:

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .._sources import closure_digest
-from ..io import read_json
+from ..io import OutputError, read_json
 
 #: The scene keys each stage reads; ``dvc.yaml`` lists the same under each stage's params,
 #: so changing an audio setting reruns render and report and nothing upstream.
@@ -27,10 +27,6 @@ SUMMARY = "analysis.json"       # analyze, its completion mark
 PLOT = "tracks.csv"             # analyze, the DVC plot
 AUDIO_DIR = "audio"             # render: the WAVs, one DVC output whatever kinds a scene asks for
 AUDIO = "audio.json"            # render, its completion mark
-
-
-class OutputError(OSError):
-    """An output folder that cannot be created or written; one line with the fix."""
 
 
 def package_version():

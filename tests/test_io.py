@@ -1,0 +1,46 @@
+"""Atomic writes never replace what is not a file, and never write through a link."""
+import os
+
+import pytest
+
+from pipeline.cli import main
+from pipeline.io import OutputError, read_json, write_json
+
+
+@pytest.mark.parametrize("make, kind", [
+    (lambda p: p.mkdir(), "a directory"),
+    (lambda p: os.mkfifo(p), "a FIFO"),
+], ids=["directory", "fifo"])
+def test_a_target_that_is_not_a_file_is_refused_and_left_alone(tmp_path, make, kind):
+    target = tmp_path / "out.json"
+    make(target)
+    with pytest.raises(OutputError, match=f"out.json: is {kind}, not a file; give the path of a file"):
+        write_json(target, {"a": 1})
+    assert not target.is_file() and target.exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["out.json"]  # no temporary file left
+
+
+def test_a_device_is_never_replaced(tmp_path):
+    with pytest.raises(OutputError, match="/dev/null: is a character device"):
+        write_json("/dev/null", {"a": 1})
+    assert os.path.exists("/dev/null") and not os.path.isfile("/dev/null")
+
+
+def test_a_symbolic_link_is_replaced_not_written_through(tmp_path):
+    kept = tmp_path / "elsewhere.json"
+    write_json(kept, {"kept": True})
+    link = tmp_path / "out.json"
+    link.symlink_to(kept)
+    write_json(link, {"new": True})
+    assert not link.is_symlink() and read_json(link) == {"new": True}
+    assert read_json(kept) == {"kept": True}
+
+
+def test_compare_into_a_directory_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "taken").mkdir()
+    for name in ("a", "b"):
+        (tmp_path / name).mkdir()
+    code = main(["compare", "a", "b", "-o", "taken"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "taken" in err[0], err
