@@ -114,7 +114,10 @@ def kernel(func=None, /, **options):
     func : function
         A function of this package.
     **options
-        Options of ``numba.njit`` (``cache`` excepted: the kernel is always cached).
+        Options of ``numba.njit`` (``cache`` excepted: the kernel is always cached). The
+        default ``error_model`` is ``"numpy"``: a division by zero gives inf or nan, as in
+        numpy, which the integrator's finiteness check ends as ``nonfinite_state``, instead of a
+        Python exception raised from compiled code in the middle of a run.
 
     Returns
     -------
@@ -124,7 +127,7 @@ def kernel(func=None, /, **options):
     """
     if func is None:
         return lambda func: kernel(func, **options)
-    dispatcher = numba.njit(**options)(func)
+    dispatcher = numba.njit(**{"error_model": "numpy", **options})(func)
     if isinstance(dispatcher, Dispatcher):
         dispatcher._cache = _Cache(func)  # what ``cache=True`` does (enable_caching), with our locator
     return dispatcher

@@ -114,7 +114,9 @@ def _render_one(run_dir, *, scene=None, quiet=False, force=True):
         if entry.get("check"):
             note += f", pitch within {entry['check']['median_abs_cents']:.2g} cents of intended"
         parts.append(note + ")")
-    print(f"{run_dir.name}: rendered " + ", ".join(parts) + f" -> {run_dir}")
+    skipped = "; ".join(f"{kind} skipped: {why}" for kind, why in audio.get("skipped", {}).items())
+    print(f"{run_dir.name}: rendered " + (", ".join(parts) or "nothing") + (f" ({skipped})" if skipped else "")
+          + f" -> {run_dir}")
 
 
 def cmd_render(args):

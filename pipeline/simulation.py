@@ -16,6 +16,7 @@ from .physics import parameters as P
 from .physics import switching
 from .physics.dynamics import friction_switch, holding_ratio
 from .physics.kinematics import rotation_matrix
+from .schema.errors import SceneError
 
 #: What the generic loop is bound to for the disk (:func:`pipeline.integrate.rk.compile_loop`).
 DISK_BINDINGS = dict(rhs=physics.rhs, events=physics.events, n_events=len(physics.EVENT_NAMES),
@@ -155,14 +156,44 @@ def sample_rate(scene):
     return float(scene.solver.fs or default_sample_rate(scene.disk))
 
 
+#: Peak working memory of a run per output sample, bytes: the integrator's states, the named
+#: signals and the constraint checks' rotation matrices (tracemalloc peak of :func:`simulate`,
+#: 872 bytes, rounded up).
+BYTES_PER_SAMPLE = 900
+
+
+def working_memory_mb(scene, fs):
+    """Estimated peak working memory of simulating ``scene`` sampled at ``fs`` Hz, MB."""
+    return (math.floor(scene.t_end * fs + 1e-9) + 1) * BYTES_PER_SAMPLE / 1e6
+
+
+def check_working_memory(scene, fs=None):
+    """Raise :class:`pipeline.scene.SceneError` when simulating ``scene`` at ``fs`` (Hz; default
+    :func:`sample_rate`) would take more working memory than ``solver.max_memory_mb``."""
+    fs = float(fs or sample_rate(scene))
+    need = working_memory_mb(scene, fs)
+    if need > scene.solver.max_memory_mb:
+        raise SceneError("t_end", f"{scene.t_end:g} s at {fs:g} Hz needs ~{need:,.0f} MB of working memory "
+                         f"({BYTES_PER_SAMPLE} bytes per sample), above solver.max_memory_mb = "
+                         f"{scene.solver.max_memory_mb:g}", "shorten t_end, lower the sample rate (--fs or "
+                         "solver.fs), or raise solver.max_memory_mb")
+
+
 def disk_problem(scene, *, fs=None):
     """``scene`` as an integration problem (:class:`pipeline.integrate.driver.Problem`).
 
     The start in the integrator's coordinates (theta' as its knee coordinate), the parameter
     vector, the samples at ``fs`` (Hz; default :func:`sample_rate`) over [0, t_end] and the
     tolerances of ``solver.rtol`` (:func:`absolute_tolerance`).
+
+    Raises
+    ------
+    pipeline.scene.SceneError
+        When the run would take more working memory than ``solver.max_memory_mb``
+        (:func:`check_working_memory`), before anything is allocated.
     """
     fs = float(fs or sample_rate(scene))
+    check_working_memory(scene, fs)
     p = physics.parameter_vector(scene)
     y = initial_state(scene)
     atol = absolute_tolerance(scene, y, scene.solver.rtol)

@@ -88,7 +88,7 @@ BAD = [
     ("missing-t_end", {"t_end": DELETE}, "t_end: missing"),
     ("missing-initial", {"initial": DELETE}, "initial: missing"),
     ("missing-kind", {"initial.kind": DELETE}, "initial.kind: missing"),
-    ("E-negative", {"disk.E": -1.0}, "disk.E: must be > 0"),
+    ("E-negative", {"disk.E": -1.0}, "disk.E: must be in [1000, 1e+13], got -1.0"),
     ("E-word", {"disk.E": "193 GPa"}, "disk.E: expected a number"),
     ("E-list", {"disk.E": [193e9]}, "disk.E: expected a number, got a list"),
     ("E-bool", {"disk.E": True}, "disk.E: expected a number, got a boolean"),
@@ -98,17 +98,17 @@ BAD = [
     ("rho-minus-inf-string", {"disk.rho": "-inf"}, "disk.rho: must be a finite number"),
     ("nu-half", {"disk.nu": 0.5}, "disk.nu: must be in (-1, 0.5)"),
     ("nu-minus-one", {"disk.nu": -1}, "disk.nu: must be in (-1, 0.5)"),
-    ("R-zero", {"disk.R": 0}, "disk.R: must be > 0"),
+    ("R-zero", {"disk.R": 0}, "disk.R: must be in [0.0001, 100], got 0"),
     ("c-negative", {"disk.c": -0.01}, "disk.c: must be > 0"),
-    ("g-zero", {"g": 0}, "g: must be > 0"),
+    ("g-zero", {"g": 0}, "g: must be in (0, 1e3], got 0"),
     ("g-string", {"g": "earth"}, "g: expected a number"),
     ("beta-negative", {"dissipation.beta": -1}, "dissipation.beta: must be >= 0"),
     ("d-two-values", {"dissipation.d": [1, 2]}, "dissipation.d: expected 3 values, got 2"),
     ("d-negative", {"dissipation.d": [1, -2, 3]}, "dissipation.d[1]: must be >= 0"),
     ("d-scalar", {"dissipation.d": 30}, "dissipation.d: expected a list"),
     ("d-string-element", {"dissipation.d": [30, "x", 0]}, "dissipation.d[1]: expected a number"),
-    ("theta-zero", {"initial.theta_deg": 0}, "initial.theta_deg: must be strictly between 0 and 90"),
-    ("theta-ninety", {"initial.theta_deg": 90}, "initial.theta_deg: must be strictly between"),
+    ("theta-zero", {"initial.theta_deg": 0}, "initial.theta_deg: must be in [0.001, 90), got 0"),
+    ("theta-ninety", {"initial.theta_deg": 90}, "initial.theta_deg: must be in [0.001, 90), got 90"),
     ("theta-missing", {"initial.theta_deg": DELETE}, "initial.theta_deg: missing"),
     ("kind-typo", {"initial.kind": "pseudo"}, "did you mean 'pseudosteady'?"),
     ("kind-not-string", {"initial.kind": 3}, "initial.kind: expected a string"),
@@ -138,8 +138,8 @@ BAD = [
      "initial.theta_deg: not used by kind 'state'"),
     ("t_end-zero", {"t_end": 0}, "t_end: must be > 0"),
     ("t_end-list", {"t_end": [16]}, "t_end: expected a number"),
-    ("rtol-large", {"solver.rtol": 0.1}, "solver.rtol: must be in (0, 1e-2]"),
-    ("rtol-zero", {"solver.rtol": 0}, "solver.rtol: must be in (0, 1e-2]"),
+    ("rtol-large", {"solver.rtol": 0.1}, "solver.rtol: must be in [1e-14, 1e-2], got 0.1"),
+    ("rtol-zero", {"solver.rtol": 0}, "solver.rtol: must be in [1e-14, 1e-2], got 0"),
     ("fs-negative", {"solver.fs": -44100}, "solver.fs: must be > 0"),
     ("theta_min-ninety", {"solver.theta_min_deg": 90}, "solver.theta_min_deg: must be in [0, 90)"),
     ("max_steps-zero", {"solver.max_steps": 0}, "solver.max_steps: must be positive"),
@@ -147,7 +147,7 @@ BAD = [
     ("max_steps-bool", {"solver.max_steps": True}, "solver.max_steps: expected a number"),
     ("solver-not-mapping", {"solver": "rk45"}, "solver: expected a mapping"),
     ("sign-unknown", {"friction.sign": "smoth"}, "friction.sign: unknown value 'smoth'; did you mean 'smooth'?"),
-    ("width-zero", {"friction.width": 0}, "friction.width: must be > 0"),
+    ("width-zero", {"friction.width": 0}, "friction.width: must be in [1e-12, 1e3], got 0"),
     ("mu-negative", {"mu": [0.2, -0.1]}, "mu[1]: must be > 0"),
     ("mu-scalar", {"mu": 0.3}, "mu: expected a list"),
     ("mu-empty", {"mu": []}, "mu: expected at least one value"),
@@ -283,7 +283,7 @@ def test_bad_override(params, override, expected):
 def test_bad_override_value_is_blamed_on_the_override(params):
     with pytest.raises(SceneError) as info:
         load_scene("pseudosteady", params=params, overrides=["disk.E=-5"])
-    assert str(info.value).startswith("disk.E: must be > 0, got -5.0 (from --set disk.E=-5)")
+    assert str(info.value).startswith("disk.E: must be in [1000, 1e+13], got -5.0 (from --set disk.E=-5)")
 
 
 def test_error_in_params_names_file_and_scene(tmp_path):

@@ -109,7 +109,7 @@ def test_models_are_frozen_and_replace_revalidates():
     assert soft.disk.E == 96.5e9 and scene.disk.E == 193e9
     with pytest.raises(ValueError):
         dataclasses.replace(scene, t_end=-1.0)
-    assert Disk(E=1, rho=1, nu=0.3, R=1, c=0.1) == Disk(E=1.0, rho=1.0, nu=0.3, R=1.0, c=0.1)
+    assert Disk(E=1e9, rho=1, nu=0.3, R=1, c=0.1) == Disk(E=1.0e9, rho=1.0, nu=0.3, R=1.0, c=0.1)
 
 
 def test_a_start_reads_the_fields_of_other_kinds_as_none():

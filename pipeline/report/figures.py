@@ -59,7 +59,7 @@ def spectrogram(x, fs, *, title, fmax, overlays=(), window_s=None, zoom_hz=None)
         When given, a second panel shows 0 to ``zoom_hz`` (the forced band) in detail.
     """
     n = x.size
-    window = int(min(max(window_s or 4.0, 8.0 / fs) * fs, max(n // 8, 16)))
+    window = min(int(min(max(window_s or 4.0, 8.0 / fs) * fs, max(n // 8, 16))), n)
     f, t, power = signal.spectrogram(x, fs=fs, nperseg=window, noverlap=window * 7 // 8,
                                      nfft=max(4 * window, 1024), detrend="linear", scaling="spectrum")
     db = 10 * np.log10(power + 1e-300)

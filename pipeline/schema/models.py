@@ -31,6 +31,9 @@ __all__ = [
 ]
 
 THICK_DISK_RATIO = 0.1      # c/R above which the thin-plate model is questionable
+MIN_THICKNESS_RATIO = 1e-4  # c/R below which the plate is a membrane (and K_w underflows toward 0)
+MAX_MOMENT_RATIO = 10.0     # d_i / (m g R) beyond which the disk stops within a fraction of a turn
+MAX_B_RATIO = 100.0         # b / R beyond which no pseudosteady motion is a rolling disk's
 Z1_TOLERANCE = 1e-9         # |z1 - R sin(theta)| allowed in a 'state' start, in units of R
 VELOCITY_TOLERANCE = 1e-6   # rolling mismatch allowed in a 'state' start, in units of R max|rate|
 
@@ -43,11 +46,19 @@ def _choices(values) -> str:
 class Disk(Block):
     """Material and geometry: E (Pa), rho (kg/m^3), nu (-), R (m), c (thickness, m)."""
 
-    E: Real = field("give Young's modulus in Pa, e.g. 193e9", gt=0)
-    rho: Real = field("give the density in kg/m^3, e.g. 7860", gt=0)
+    E: Real = field("give Young's modulus in Pa, e.g. 193e9", ge=1e3, le=1e13)
+    rho: Real = field("give the density in kg/m^3, e.g. 7860", ge=1.0, le=1e5)
     nu: Real = field("give Poisson's ratio, strictly between -1 and 0.5, e.g. 0.30", gt=-1, lt=0.5)
-    R: Real = field("give the disk radius in m, e.g. 0.5", gt=0)
+    R: Real = field("give the disk radius in m, e.g. 0.5", ge=1e-4, le=100.0)
     c: Real = field("give the disk thickness in m, e.g. 0.01", gt=0)
+
+    @model_validator(mode="after")
+    def _plate(self) -> Disk:
+        if not MIN_THICKNESS_RATIO * self.R <= self.c <= self.R:
+            raise invalid(f"must be between {MIN_THICKNESS_RATIO:g} R and R ({MIN_THICKNESS_RATIO * self.R:.3g} to "
+                          f"{self.R:g} m for R = {self.R:g} m), got {show(self.c)}",
+                          fix="give the thickness of a plate, e.g. 0.02 R", path="c")
+        return self
 
     @property
     def mass(self) -> float:
@@ -101,11 +112,18 @@ class Start(Block):
 class _Tilted(Start):
     """The fields of a start given by angles: the tilt, the contact point and phi, psi."""
 
-    theta_deg: Real = field("give the initial tilt in degrees, strictly between 0 and 90, e.g. 20",
-                            gt=0, lt=90, rule="strictly between 0 and 90")
+    theta_deg: Real = field("give the initial tilt in degrees, from 0.001 to below 90, e.g. 20",
+                            ge=1e-3, lt=90, rule="in [0.001, 90)")
     P: vector(2) = field("give the initial contact point on the floor as [x, y] in m, e.g. [1, 1]", (0.0, 0.0))
     phi_deg: Real = field("give the precession angle phi in degrees, e.g. 0", 0.0)
     psi_deg: Real = field("give the spin angle psi in degrees, e.g. 0", 0.0)
+
+    @field_validator("phi_deg", "psi_deg")
+    @classmethod
+    def _reduced(cls, angle: float) -> float:
+        """phi and psi are cyclic: reduced to [0, 360) exactly (fmod is exact in floating point), so
+        that 1e300 degrees is an angle, not a number whose sine has lost every digit."""
+        return math.fmod(angle, 360.0) % 360.0
 
 
 @block
@@ -172,22 +190,25 @@ class Friction(Block):
     """Treatment of sgn() in Eq. (11): a law in SIGN_LAWS and its width (rad/s)."""
 
     sign: Literal[SIGN_LAWS] = field(f"give one of {_choices(SIGN_LAWS)}", "smooth")
-    width: Positive = field(f"give the sgn() regularisation width in rad/s, > 0, e.g. {DEFAULT_SIGN_WIDTH:g}",
-                            DEFAULT_SIGN_WIDTH)
+    width: Positive = field(f"give the sgn() regularisation width in rad/s, from 1e-12 to 1e3, e.g. "
+                            f"{DEFAULT_SIGN_WIDTH:g}", DEFAULT_SIGN_WIDTH, ge=1e-12, le=1e3,
+                            rule="in [1e-12, 1e3]")
 
 
 @block
 class Solver(Block):
     """Integrator settings: rtol, fs (Hz; None = chosen from the disk), stop angle (deg), step cap,
-    and the method (``auto``: DOP853, switching to Rodas5P where the motion is stiff)."""
+    the method (``auto``: DOP853, switching to Rodas5P where the motion is stiff) and the cap on
+    a run's working memory (MB; :func:`pipeline.simulation.disk_problem` refuses a run beyond it)."""
 
-    rtol: Real = field("give a relative tolerance in (0, 1e-2], e.g. 1e-10", 1e-10, gt=0, le=1e-2,
-                       rule="in (0, 1e-2]")
+    rtol: Real = field("give a relative tolerance in [1e-14, 1e-2] (float64 resolves no finer), e.g. 1e-10",
+                       1e-10, ge=1e-14, le=1e-2, rule="in [1e-14, 1e-2]")
     fs: Positive | None = field("give the sample rate in Hz (> 0), or null to choose it from the disk", None)
     theta_min_deg: Real = field("give the stop angle in degrees, in [0, 90), e.g. 1", 1.0, ge=0, lt=90)
     max_steps: Whole = field("give a positive whole number of steps, e.g. 20000000", 20_000_000, gt=0,
                              rule="positive")
     method: Literal[tuple(SOLVER_METHODS)] = field("choose auto, dop853 or rodas5p", "auto")
+    max_memory_mb: Positive = field("give the working memory a run may take, in MB, e.g. 4096", 4096.0)
 
 
 @block
@@ -202,7 +223,8 @@ class Scene(Block):
     name: str = field("give the scene's name as a string (it must match the scene's key)", min_length=1)
     model: Literal[MODELS] = field(f"give one of {_choices(MODELS)}", "flexible")
     disk: Disk = field("give a mapping with E (Pa), rho (kg/m^3), nu, R (m), c (m)")
-    g: Positive = field("give the gravitational acceleration in m/s^2, e.g. 9.81", 9.81)
+    g: Positive = field("give the gravitational acceleration in m/s^2, at most 1e3, e.g. 9.81", 9.81, le=1e3,
+                        rule="in (0, 1e3]")
     dissipation: Dissipation = field("give a mapping with d: [d1, d2, d3] (N m) and beta (kg/s)")
     initial: InitialStart = field("give a mapping with kind (pseudosteady, axis_spin or state) "
                                   "and the fields it needs")
@@ -218,6 +240,19 @@ class Scene(Block):
     def _start_fits_the_disk(self) -> Scene:
         """The start must be possible on this disk: b above its bound, a state on the floor and rolling."""
         start, R = self.initial, self.disk.R
+        scale = self.disk.mass * self.g * R
+        for i, d in enumerate(self.dissipation.d):
+            if d > MAX_MOMENT_RATIO * scale:
+                raise invalid(f"must be at most {MAX_MOMENT_RATIO:g} m g R = {MAX_MOMENT_RATIO * scale:.4g} N m for this "
+                              f"disk, got {show(d)}", fix="give a moment of the order of m g R or below",
+                              path=f"dissipation.d[{i}]")
+        if start.kind in ("pseudosteady", "axis_spin") and start.theta_deg < self.solver.theta_min_deg:
+            raise invalid(f"is below the stop angle solver.theta_min_deg = {self.solver.theta_min_deg:g}, "
+                          f"got {show(start.theta_deg)}", fix="start above the stop angle, or lower "
+                          "solver.theta_min_deg", path="initial.theta_deg")
+        if start.kind == "pseudosteady" and abs(start.b) > MAX_B_RATIO * R:
+            raise invalid(f"must be at most {MAX_B_RATIO:g} R = {MAX_B_RATIO * R:g} m in size, got {show(start.b)}",
+                          fix="give b of the order of R or below (e.g. 0)", path="initial.b")
         if start.kind == "pseudosteady":
             bound = -R * math.cos(math.radians(start.theta_deg)) / 6.0
             if not start.b > bound:

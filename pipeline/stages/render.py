@@ -101,7 +101,10 @@ def run_render(run_dir, *, scene=None, progress=None):
 
     skipped, plans = {}, []
     for kind in settings.kinds:
-        if kind == "pitch" and forced is None:
+        if sim_duration < MIN_DURATION_S:
+            skipped[kind] = (f"the run is {sim_duration:.3g} s long ({n_sim} samples), under {MIN_DURATION_S:g} s: "
+                             "nothing to hear")
+        elif kind == "pitch" and forced is None:
             skipped[kind] = "the analysis has no forced-frequency track (analysis 'forced' not run or no frames)"
         else:
             plans.append(kind)

@@ -14,7 +14,11 @@ from ..io import read_json, write_png
 from ..physics.kinematics import contact_path
 from ..report import figures
 from .analyze import load_run
-from .common import AUDIO, SUMMARY, TRACKS, prepare_output_dir
+from .common import AUDIO, RUN, SUMMARY, TRACKS, prepare_output_dir
+
+
+#: Samples a spectrogram needs (shorter runs get the time series only).
+MIN_SPECTROGRAM_SAMPLES = 16
 
 
 def planned_figures(run_dir):
@@ -29,7 +33,8 @@ def planned_figures(run_dir):
         ("energy.png", "energy budget: E, W and the closure error"),
     ]
     summary = read_json(run_dir / SUMMARY) if (run_dir / TRACKS).exists() else None
-    if summary is not None:
+    record = read_json(run_dir / RUN) or {}
+    if summary is not None and record.get("n_samples", 0) >= MIN_SPECTROGRAM_SAMPLES:
         plan += [
             ("spectrogram_w1.png", "spectrogram of w1 with |psi'|/2pi, the forced and the natural tracks"),
             ("spectrogram_Fz.png", "spectrogram of Fz with the same tracks"),

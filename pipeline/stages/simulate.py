@@ -1,6 +1,6 @@
 """The simulate stage: scene -> ``trajectory.npz`` + ``run.json``."""
 from ..io import write_json, write_npz
-from ..simulation import SIGNALS, simulate
+from ..simulation import SIGNALS, check_working_memory, simulate
 from .common import RUN, TRAJECTORY, package_version, prepare_output_dir, simulation_digest
 
 
@@ -24,6 +24,7 @@ def run_simulate(scene, out_dir, *, fs=None, progress=None):
     dict
         The run record written to ``run.json``.
     """
+    check_working_memory(scene, fs)  # before the folder is made: a refused run leaves nothing
     out_dir = prepare_output_dir(out_dir)
     traj = simulate(scene, fs=fs, progress=progress)
     record = {

@@ -1,0 +1,79 @@
+"""Values that validate but could not run: refused at load with the range, or ended with a named
+reason; never a traceback, a hang or a partial output."""
+import math
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+from pipeline import stages
+from pipeline._numba_cache import kernel
+from pipeline.cli import main
+from pipeline.scene import load_scene
+from pipeline.simulation import simulate
+
+from conftest import make_scene
+
+
+@pytest.mark.parametrize("override, message", [
+    ("solver.rtol=1e-160", "solver.rtol: must be in [1e-14, 1e-2], got 1e-160"),
+    ("dissipation.d=[0,0,1e150]", "dissipation.d[2]: must be at most 10 m g R = 3028 N m for this disk"),
+    ("g=1e100", "g: must be in (0, 1e3], got 1e+100"),
+    ("initial.b=1e300", "initial.b: must be at most 100 R = 50 m in size"),
+    ("friction.width=1e-100", "friction.width: must be in [1e-12, 1e3], got 1e-100"),
+    ("disk.rho=1e-300", "disk.rho: must be in [1, 100000], got 1e-300"),
+    ("disk.c=1e-120", "disk.c: must be between 0.0001 R and R"),
+    ("initial.theta_deg=1e-298", "initial.theta_deg: must be in [0.001, 90)"),
+    ("initial.theta_deg=0.5", "initial.theta_deg: is below the stop angle solver.theta_min_deg = 1"),
+    ("disk.E=1e300", "disk.E: must be in [1000, 1e+13]"),
+    ("t_end=1e6", "t_end: 1e+06 s at 2000 Hz needs ~1,800,000 MB of working memory"),
+], ids=lambda v: v.split("=")[0] if "=" in v and ":" not in v else None)
+def test_values_beyond_what_can_run_are_refused_with_their_range(tmp_path, capsys, override, message):
+    tick = time.perf_counter()
+    code = main(["simulate", "pseudosteady", "-o", str(tmp_path / "out"), "-q", "--set", override])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and message in err[0], err
+    assert not (tmp_path / "out").exists()          # refused before the folder is made
+    assert time.perf_counter() - tick < 10.0
+
+
+def test_the_working_memory_cap_is_the_scene_s_to_raise():
+    scene = load_scene("pseudosteady", overrides=["t_end=2", "solver.fs=2e6", "solver.max_memory_mb=1000"])
+    with pytest.raises(Exception, match=r"t_end: 2 s at 2e\+06 Hz needs ~3,600 MB .* raise solver.max_memory_mb"):
+        simulate(scene)
+
+
+def test_cyclic_angles_are_reduced_at_load():
+    scene = make_scene(initial={"kind": "pseudosteady", "theta_deg": 20, "phi_deg": 1e300, "psi_deg": -725.5})
+    assert 0.0 <= scene.initial.phi_deg < 360.0 and scene.initial.psi_deg == pytest.approx(354.5)
+    traj = simulate(make_scene(t_end=0.2, initial={"kind": "pseudosteady", "theta_deg": 20, "phi_deg": 1e300}))
+    assert traj.stop_reason == "t_end" and traj.checks["rolling_residual"] < 1e-9
+
+
+def test_a_division_by_zero_in_a_kernel_is_inf_not_an_exception():
+    """The kernels' error model is numpy's: what overflows ends the run as nonfinite_state, in the loop."""
+    inverse = kernel(lambda x: 1.0 / x)
+    assert inverse(0.0) == math.inf and math.isnan(kernel(lambda x: x / x)(0.0))
+
+
+def test_extremes_within_the_ranges_end_with_a_named_reason():
+    scene = make_scene(t_end=0.2, dissipation={"d": [0, 0, 0], "beta": 1e300})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        traj = simulate(scene)
+    assert traj.stop_reason in ("step_size_collapse", "nonfinite_state") and traj.signals["t"].size >= 1
+
+
+def test_a_one_sample_run_goes_through_every_stage(tmp_path):
+    scene = make_scene("blink", t_end=1e-9)
+    run_dir = tmp_path / "blink"
+    stages.run_simulate(scene, run_dir)
+    summary = stages.run_analyze(run_dir)
+    audio = stages.run_render(run_dir)
+    assert audio["files"] == [] and set(audio["skipped"]) == {"physical", "pitch"}
+    assert "nothing to hear" in audio["skipped"]["physical"]
+    written = stages.run_report(run_dir, tmp_path / "reports" / "blink")
+    assert "w1.png" in written and not any(name.startswith("spectrogram") for name in written)
+    assert set(summary["skipped"]) == {"forced", "natural", "rise_fit"} and "too short" in summary["skipped"]["natural"]
+    assert np.load(run_dir / "trajectory.npz")["t"].size == 1
