@@ -1,10 +1,13 @@
 """Command line: parse arguments, call one stage function, map errors to exit codes.
 
 Exit codes: 0 success (also when the motion ends early for a named reason, which
-``run.json`` records), 2 bad input (one line on stderr naming the field and the fix).
+``run.json`` records), 2 bad input (one line on stderr naming the field and the fix), 130
+interrupted (Ctrl-C), 143 terminated (SIGTERM); either leaves the unfinished stage unwritten.
 """
 import argparse
+import contextlib
 import math
+import signal
 import sys
 import warnings
 from pathlib import Path
@@ -377,10 +380,33 @@ def build_parser():
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the process is (between compiled chunks at the latest), so that the
+    unfinished stage unwinds as it does on Ctrl-C: its temporary files removed, nothing written."""
+
+
+def _terminate(signum, frame):
+    raise Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_unwinds():
+    """SIGTERM raises :class:`Terminated` within the block (in the main thread; elsewhere as before)."""
+    try:
+        previous = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread: signals are not ours to take
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
     _numba_cache.prune(_numba_cache.cache_root())  # kernels' cache folders beyond the most recently used
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), _sigterm_unwinds():
         warnings.simplefilter("always")
         warnings.showwarning = lambda message, *_, **__: print(f"warning: {message}", file=sys.stderr)
         try:
@@ -391,4 +417,7 @@ def main(argv=None):
         except KeyboardInterrupt:
             print("error: interrupted; outputs of the unfinished stage were not written", file=sys.stderr)
             return 130
+        except Terminated:
+            print("error: terminated; outputs of the unfinished stage were not written", file=sys.stderr)
+            return 128 + signal.SIGTERM
     return code or 0

@@ -182,7 +182,7 @@ def test_thick_disk_is_a_warning_not_an_error(capsys, workdir):
     assert (workdir / "thick" / "run.json").exists()
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=["SIGINT", "SIGTERM", "SIGKILL"])
 def test_interrupted_run_leaves_the_previous_outputs_whole(workdir, sig):
     slow = changed("friction", {"width": 1e-9})  # stiff, and DOP853 alone: minutes of stepping
     slow["t_end"] = 200
@@ -194,8 +194,13 @@ def test_interrupted_run_leaves_the_previous_outputs_whole(workdir, sig):
     assert "simulate" in line, line
     time.sleep(0.3)
     os.kill(proc.pid, sig)
+    tick = time.perf_counter()
     proc.wait(timeout=60)
     assert proc.returncode != 0
+    if sig != signal.SIGKILL:  # acted on between compiled chunks (~0.1 s each), with the exit code named
+        assert proc.returncode == {signal.SIGINT: 130, signal.SIGTERM: 143}[sig]
+        assert time.perf_counter() - tick < 1.5
+        assert ("interrupted" if sig == signal.SIGINT else "terminated") in proc.stderr.read()
     out = workdir / "out"
     assert sorted(p.name for p in out.iterdir()) == ["run.json", "trajectory.npz"]
     assert (out / "run.json").read_text() == "previous"

@@ -28,8 +28,11 @@ from scipy.integrate import solve_ivp
 
 from . import rk
 
-#: Accepted steps per call of the compiled loop: progress is reported between calls.
-STEPS_PER_CHUNK = 20_000
+#: Wall time of one call of the compiled loop, s: progress is reported, and Ctrl-C or SIGTERM
+#: is acted on, between calls, so within about this long whatever a step costs.
+CHUNK_SECONDS = 0.1
+#: Accepted steps of the first call, and the bounds of the later ones (sized to CHUNK_SECONDS).
+FIRST_CHUNK_STEPS, MIN_CHUNK_STEPS, MAX_CHUNK_STEPS = 20_000, 100, 1_000_000
 
 
 class CompiledStepper:
@@ -43,13 +46,15 @@ class CompiledStepper:
         ``dop853``, ``rodas5p`` or ``auto`` (:data:`pipeline.integrate.rk.METHODS`).
     max_steps : int, keyword-only
         Accepted steps after which the run stops as ``max_steps``.
-    steps_per_chunk : int, keyword-only
-        Accepted steps per call of the loop.
+
+    Each call of the loop takes about :data:`CHUNK_SECONDS`: its step budget follows the rate of
+    the calls before (the chunks do not change the result; the loop carries its state across).
     """
 
-    def __init__(self, loop, *, method="auto", max_steps=20_000_000, steps_per_chunk=STEPS_PER_CHUNK):
+    def __init__(self, loop, *, method="auto", max_steps=20_000_000):
         self.loop, self.method = loop, method
-        self.max_steps, self.steps_per_chunk = int(max_steps), int(steps_per_chunk)
+        self.max_steps = int(max_steps)
+        self.chunk = FIRST_CHUNK_STEPS
         self.stats = np.zeros(rk.N_STATS, dtype=np.int64)
         self.carry = rk.new_carry(method)
 
@@ -63,16 +68,23 @@ class CompiledStepper:
     def begin(self):
         self.stats = np.zeros(rk.N_STATS, dtype=np.int64)
         self.carry = rk.new_carry(self.method)
+        self.chunk = FIRST_CHUNK_STEPS
 
     def end(self):
         pass
 
     def advance(self, problem, t, y, h, p, k, samples):
-        budget = min(self.steps_per_chunk, self.max_steps - int(self.stats[rk.STEPS]))
+        done = int(self.stats[rk.STEPS])
+        budget = min(self.chunk, self.max_steps - done)
         if budget <= 0:
             return rk.MAX_STEPS, t, h, k
-        return self.loop(t, y, h, problem.t_end, p, problem.rtol, problem.atol, problem.dt, k, samples, budget,
-                         self.stats, self.carry)
+        tick = time.perf_counter()
+        out = self.loop(t, y, h, problem.t_end, p, problem.rtol, problem.atol, problem.dt, k, samples, budget,
+                        self.stats, self.carry)
+        seconds, steps = time.perf_counter() - tick, int(self.stats[rk.STEPS]) - done
+        if steps >= MIN_CHUNK_STEPS and seconds > 0.0:
+            self.chunk = int(min(MAX_CHUNK_STEPS, max(MIN_CHUNK_STEPS, steps * CHUNK_SECONDS / seconds)))
+        return out
 
     def reason(self, status):
         return rk.STATUS[status]
