@@ -1,16 +1,19 @@
 """Values that validate but could not run: refused at load with the range, or ended with a named
 reason; never a traceback, a hang or a partial output."""
+import json
 import math
 import time
 import warnings
 
 import numpy as np
 import pytest
+import yaml
 
 from pipeline import stages
 from pipeline._numba_cache import kernel
 from pipeline.cli import main
-from pipeline.scene import load_scene
+from pipeline.scene import SceneError, load_scene, paper_scene
+from pipeline.stages.common import read_audio_record
 from pipeline.simulation import simulate
 
 from conftest import make_scene
@@ -77,3 +80,24 @@ def test_a_one_sample_run_goes_through_every_stage(tmp_path):
     assert "w1.png" in written and not any(name.startswith("spectrogram") for name in written)
     assert set(summary["skipped"]) == {"forced", "natural", "rise_fit"} and "too short" in summary["skipped"]["natural"]
     assert np.load(run_dir / "trajectory.npz")["t"].size == 1
+
+
+@pytest.mark.parametrize("name", ["/abs/path", "../../x", "..", ".hidden", "a b", "x" * 65])
+def test_a_scene_name_is_a_folder_name_never_a_path(tmp_path, capsys, monkeypatch, name):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "scene.yaml").write_text(yaml.safe_dump({**paper_scene(t_end=0.01), "name": name}))
+    code = main(["simulate", "scene.yaml", "-q"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "name: must be a plain name" in err[0], err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.yaml"]  # nothing written anywhere
+
+
+def test_a_completion_mark_naming_a_file_outside_the_run_is_not_followed(tmp_path):
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    (run_dir / "audio.json").write_text(json.dumps({"files": [{"path": "../../../etc/hostname", "kind": "pitch"}]}))
+    with pytest.raises(SceneError, match=r"audio.json: names a file the render stage does not write "
+                                         r"\('../../../etc/hostname'\); run 'euler-disk render .*' again"):
+        read_audio_record(run_dir)
+    (run_dir / "audio.json").write_text(json.dumps({"files": [{"path": "audio/pitch.wav", "kind": "pitch"}]}))
+    assert read_audio_record(run_dir)["files"][0]["path"] == "audio/pitch.wav"

@@ -11,6 +11,7 @@ default is written here once. The models are frozen pydantic dataclasses
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from typing import Annotated, Any, Literal, Union
 
@@ -33,6 +34,7 @@ __all__ = [
 THICK_DISK_RATIO = 0.1      # c/R above which the thin-plate model is questionable
 MIN_THICKNESS_RATIO = 1e-4  # c/R below which the plate is a membrane (and K_w underflows toward 0)
 MAX_MOMENT_RATIO = 10.0     # d_i / (m g R) beyond which the disk stops within a fraction of a turn
+SCENE_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")  # a folder name, never a path
 MAX_B_RATIO = 100.0         # b / R beyond which no pseudosteady motion is a rolling disk's
 Z1_TOLERANCE = 1e-9         # |z1 - R sin(theta)| allowed in a 'state' start, in units of R
 VELOCITY_TOLERANCE = 1e-6   # rolling mismatch allowed in a 'state' start, in units of R max|rate|
@@ -221,6 +223,15 @@ class Scene(Block):
     """
 
     name: str = field("give the scene's name as a string (it must match the scene's key)", min_length=1)
+
+    @field_validator("name")
+    @classmethod
+    def _slug(cls, name: str) -> str:
+        """A name is a folder's name (``data/<name>``, ``reports/<name>``): never a path."""
+        if not SCENE_NAME.fullmatch(name):
+            raise invalid(f"must be a plain name (letters, digits, '.', '_', '-'; not starting with '.'; "
+                          f"at most 64 characters), got {show(name)}", fix="name the scene like 'steel_20deg'")
+        return name
     model: Literal[MODELS] = field(f"give one of {_choices(MODELS)}", "flexible")
     disk: Disk = field("give a mapping with E (Pa), rho (kg/m^3), nu, R (m), c (m)")
     g: Positive = field("give the gravitational acceleration in m/s^2, at most 1e3, e.g. 9.81", 9.81, le=1e3,

@@ -1,6 +1,7 @@
 """What every stage shares: the scene keys it reads, input digests, output folders."""
 import hashlib
 import json
+import re
 import tempfile
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -78,6 +79,32 @@ def analysis_digest(scene, record):
 def render_digest(scene, analysis_summary):
     """Digest of the render stage's inputs: the scene's ``audio`` and the analysis' digest."""
     return stage_digest(scene.to_dict(), "render", upstream=analysis_summary.get("input_digest") or "")
+
+
+#: The files a completion mark of the render stage may name: its WAVs, inside the run folder.
+AUDIO_FILE = re.compile(rf"{AUDIO_DIR}/[a-z_]+\.wav")
+
+
+def read_audio_record(run_dir):
+    """``audio.json`` of ``run_dir`` (None when missing or unreadable), its file entries checked.
+
+    Raises
+    ------
+    pipeline.scene.SceneError
+        When an entry names a file the render stage does not write (``audio/<kind>.wav``): a
+        record that points elsewhere (``../../etc/hostname``) is never followed.
+    """
+    from ..scene import SceneError
+
+    record = read_json(Path(run_dir) / AUDIO)
+    if record is None:
+        return None
+    for entry in record.get("files", []) if isinstance(record, dict) else [None]:
+        path = entry.get("path") if isinstance(entry, dict) else None
+        if not (isinstance(path, str) and AUDIO_FILE.fullmatch(path)):
+            raise SceneError(str(Path(run_dir) / AUDIO), f"names a file the render stage does not write "
+                             f"({path!r})", f"run 'euler-disk render {run_dir}' again")
+    return record
 
 
 def recorded_digest(path):

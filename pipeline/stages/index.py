@@ -8,7 +8,7 @@ from ..io import atomic_path, read_json, read_npz, write_json
 from ..analysis.material import material_pairs
 from ..report import html
 from ..report.claims import paper_claims
-from .common import AUDIO, SUMMARY, TRACKS, TRAJECTORY, prepare_output_dir
+from .common import SUMMARY, TRACKS, TRAJECTORY, prepare_output_dir, read_audio_record
 from .compare import MATERIAL, run_compare
 from .report import planned_figures
 
@@ -47,7 +47,7 @@ def run_index(scenes, *, data_dir="data", reports_dir="reports"):
             "name": name,
             "run": run,
             "analysis": read_json(run_dir / SUMMARY),
-            "audio": read_json(run_dir / AUDIO),
+            "audio": read_audio_record(run_dir),
             "figures": [(f"{name}/{file}", caption) for file, caption in planned_figures(run_dir)],
             "audio_href": Path(os.path.relpath(run_dir, reports_dir)).as_posix(),
         })

@@ -14,7 +14,7 @@ from ..io import read_json, write_png
 from ..physics.kinematics import contact_path
 from ..report import figures
 from .analyze import load_run
-from .common import AUDIO, RUN, SUMMARY, TRACKS, prepare_output_dir
+from .common import RUN, SUMMARY, TRACKS, prepare_output_dir, read_audio_record
 
 
 #: Samples a spectrogram needs (shorter runs get the time series only).
@@ -48,7 +48,7 @@ def planned_figures(run_dir):
                                         "predictions and the rim-held, rolling and free references"))
         if "contact" in summary:
             plan.append(("contact.png", "friction needed for rolling against mu, slip onset, normal force"))
-    audio = read_json(run_dir / AUDIO) or {}
+    audio = read_audio_record(run_dir) or {}
     for entry in audio.get("files", []):
         stem = Path(entry["path"]).stem
         plan.append((f"spectrogram_{stem}.png", f"spectrogram of {entry['path']} ({entry['kind']})"))
@@ -140,7 +140,7 @@ def _pm_text(block, key):
 def _wav_spectrogram(name, run_dir):
     import soundfile
 
-    audio = read_json(Path(run_dir) / AUDIO) or {}
+    audio = read_audio_record(run_dir) or {}
     entry = next(e for e in audio.get("files", []) if f"spectrogram_{Path(e['path']).stem}.png" == name)
     x, rate = soundfile.read(Path(run_dir) / entry["path"], always_2d=True)
     overlays = []
