@@ -1,6 +1,7 @@
 """Parameter sweeps: local processes, a local Dask cluster, YAML specs, bad specs."""
 import csv
 import math
+import time
 
 import numpy as np
 import pytest
@@ -101,6 +102,8 @@ def test_yaml_random_spec_in_process(tmp_path):
     ({"fs": -1}, "fs"),
     ({"set": {"t_end": -1}}, "set.t_end"),
     ({"gird": {}}, "gird"),
+    ({"grid": {"disk.E": [1e9] * 1000, "initial.theta_deg": [20] * 1000}}, "grid"),       # 10^6 combinations
+    ({"grid": None, "random": {"n": 10 ** 9, "ranges": {"disk.E": [1e9, 2e9]}}}, "random.n"),
 ])
 def test_bad_spec_names_the_field(change, field):
     spec = {**grid_spec(), **change}
@@ -117,3 +120,10 @@ def test_an_analysis_a_scene_cannot_give_is_skipped_with_its_reason():
     assert np.all(np.isnan(table["natural_hz"])) and np.all(table["min_normal_N"] > 0)
     assert all(e is None for e in table.columns["error"])
     assert all(s.startswith("natural: ") for s in table.columns["skipped"])
+
+
+def test_an_unreachable_scheduler_fails_in_seconds_with_one_line():
+    tick = time.perf_counter()
+    with pytest.raises(SceneError, match=r"^--scheduler: no Dask scheduler answers at tcp://127.0.0.1:1 within 3 s"):
+        run_sweep(grid_spec(), scheduler="tcp://127.0.0.1:1")
+    assert time.perf_counter() - tick < 15.0

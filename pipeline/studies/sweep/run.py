@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ...io import write_json
-from ...scene import scene_from_dict
+from ...scene import SceneError, scene_from_dict
 from .plan import plan_sweep
 from .plots import plot_sweep
 from .table import Table
@@ -92,13 +92,27 @@ def _run_local(tasks, workers, say):
     return results
 
 
+#: How long a Dask scheduler has to answer, s.
+SCHEDULER_TIMEOUT_S = 3.0
+
+
 def _run_dask(tasks, scheduler, say):
     try:
         from dask.distributed import Client, as_completed
-    except ImportError as err:
-        raise RuntimeError('running on a Dask cluster needs dask.distributed: pip install "dask[distributed]"') from err
+    except ImportError:
+        raise SceneError("--scheduler", "running on a Dask cluster needs dask.distributed, which is not installed",
+                         'install it (pip install "dask[distributed]") or leave --scheduler out') from None
     own = isinstance(scheduler, (str, os.PathLike))
-    client = Client(str(scheduler)) if own else scheduler
+    if own:
+        try:
+            client = Client(str(scheduler), timeout=SCHEDULER_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SceneError("--scheduler", f"no Dask scheduler answers at {scheduler} within "
+                             f"{SCHEDULER_TIMEOUT_S:g} s ({exc.__class__.__name__})",
+                             "start one (dask scheduler) and give its address, or leave --scheduler out "
+                             "to run on the local cores") from None
+    else:
+        client = scheduler
     try:
         futures = client.map(run_scene, tasks, pure=False)
         where = {f.key: task[0] for f, task in zip(futures, tasks)}

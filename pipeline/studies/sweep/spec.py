@@ -139,11 +139,16 @@ OutputName = Annotated[str, AfterValidator(_known_output)]
 Range = Annotated[Any, BeforeValidator(_range)]
 
 
+#: Most scenes a sweep plans (every variant is validated before anything runs).
+MAX_SCENES = 100_000
+
+
 @block
 class RandomDraws(Block):
     """``random:``: ``n`` scenes, every key drawn (seeded by ``seed``) from its range."""
 
-    n: Whole = field("give the number of scenes, a whole number >= 1, e.g. n: 50", ge=1)
+    n: Whole = field(f"give the number of scenes, a whole number from 1 to {MAX_SCENES:,}, e.g. n: 50", ge=1,
+                     le=MAX_SCENES)
     seed: Whole = field("give the seed, a whole number >= 0, e.g. seed: 0", 0, ge=0)
     ranges: dict[str, Range] = field("give a mapping of key: range, e.g. ranges: {disk.E: [1e9, 1e11, log]}",
                                      min_length=1)
@@ -182,6 +187,9 @@ class SweepSpec(Block):
         if (self.grid is None) == (self.random is None):
             raise invalid("give exactly one of grid and random", path="grid",
                           fix="e.g. grid: {disk.E: [96.5e9, 193e9]} or random: {n: 50, seed: 0, ranges: {...}}")
+        if self.grid is not None and math.prod(len(values) for values in self.grid.values()) > MAX_SCENES:
+            raise invalid(f"has {math.prod(len(v) for v in self.grid.values()):,} combinations, more than "
+                          f"{MAX_SCENES:,}", path="grid", fix="sweep fewer values, or draw a random sample")
         if self.plot is not None and self.plot not in self.outputs:
             raise invalid(f"{show(self.plot)} is not one of the outputs", path="plot",
                           fix=f"choose one of {', '.join(self.outputs)}")
