@@ -37,6 +37,9 @@ def test_summary_schema_is_complete(quick_stress):
     assert len({r["E"] for r in on_disk["stiffness"]["rows"]}) == 2
     assert set(on_disk["stiffness"]["handover"]) == {"quasistatic", "rigid"}
     assert {r["scene"] for r in on_disk["end_of_motion"]["rows"]} == {"pseudosteady", "soft", "nonsteady"}
+    hostile = on_disk["hostile"]
+    assert hostile["cases"] == 5 and hostile["outcomes"] == {"refused": 5} and hostile["as_expected"] == 5, hostile
+    assert all(r["seconds"] < 10 and r["message"].startswith("error: ") for r in hostile["rows"])
     for name in FIGURES:
         assert (out / name).stat().st_size > 1000, name
         assert f'src="{name}"' in (out / "index.html").read_text()

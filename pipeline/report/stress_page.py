@@ -31,6 +31,11 @@ def write_index(summary, path):
         ("stiffness hand-over (theta, phi')", str(summary["stiffness"]["handover_motion"])),
         ("fuzz: analysis stage", f"{fz['analysis_crashes']} crashes of measure(); {fz['empty_trajectories']} "
                                  f"trajectories with no sample"),
+        ("hostile input", f"{summary['hostile']['cases']} cases thrown at the command line: "
+                          + ", ".join(f"{n} {k}" for k, n in sorted(summary["hostile"]["outcomes"].items()))
+                          + f"; {summary['hostile']['as_expected']} as expected"
+                          + (f" (not: {', '.join(summary['hostile']['unexpected'])})" if summary["hostile"]["unexpected"]
+                             else "")),
         ("run time", f"{summary['run_s']:.1f} s"),
     ]
     rows = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in lines)

@@ -1,6 +1,6 @@
 """Stress tests of the simulator: convergence, long runs, end of motion, stiffness, fuzzing.
 
-:func:`run_stress` (``run.py``) runs six sections and writes ``summary.json``, one PNG per
+:func:`run_stress` (``run.py``) runs seven sections and writes ``summary.json``, one PNG per
 section and ``index.html`` (the numbers and the figures, :mod:`pipeline.report.stress_page`)
 into ``out_dir``. It prints nothing; each step is reported to the optional ``progress``
 callback as one line of text.
@@ -48,15 +48,23 @@ Sections (every run is bounded by ``solver.max_steps``, so none can hang):
   (``analysis_crashes``), and trajectories without a single sample are counted
   (``empty_trajectories``).
 
+* **hostile** -- about thirty commands a hostile user would try (values beyond what can run,
+  YAML bombs, outputs onto folders and devices, names that are paths, bad counts, an unreachable
+  scheduler, a one-sample run through every stage, a completion mark pointing outside its run),
+  each in a fresh process and a scratch folder, bounded in time: each case's outcome
+  (``refused``: exit 2 with one error line; ``ran``; ``traceback``; ``hang``; ``other``)
+  against the one a user should see (:mod:`.hostile`).
+
 ``quick=True`` runs a tiny version of every section (for tests, a few seconds).
 
 One module per section (``friction_law``, ``tolerance``, ``long_run``, ``end_of_motion``,
-``stiffness``, ``fuzz``), beside ``scenes`` (the paper's variants, shared measures), ``plots``
+``stiffness``, ``fuzz``, ``hostile``), beside ``scenes`` (the paper's variants, shared measures), ``plots``
 and ``run`` (the entry point).
 """
 from .end_of_motion import end_of_motion_section
 from .friction_law import converged_widths, friction_law_section
 from .fuzz import ENERGY_CLOSURE_TOL, fuzz_scene, fuzz_section, run_fuzz_scene, summarize_fuzz
+from .hostile import hostile_section
 from .long_run import long_run_section
 from .run import run_stress
 from .scenes import rel_distance, variant_scene
@@ -65,6 +73,6 @@ from .tolerance import tolerance_section
 
 __all__ = [
     "ENERGY_CLOSURE_TOL", "converged_widths", "end_of_motion_section",
-    "friction_law_section", "fuzz_scene", "fuzz_section", "handover", "long_run_section", "variant_scene",
+    "friction_law_section", "fuzz_scene", "fuzz_section", "handover", "hostile_section", "long_run_section", "variant_scene",
     "rel_distance", "run_fuzz_scene", "run_stress", "stiffness_section", "summarize_fuzz", "tolerance_section",
 ]

@@ -8,6 +8,7 @@ from ...report.stress_page import write_index
 from .end_of_motion import end_of_motion_section
 from .friction_law import friction_law_section
 from .fuzz import fuzz_section
+from .hostile import hostile_section
 from .long_run import long_run_section
 from .plots import plot_end_of_motion, plot_friction, plot_fuzz, plot_long_run, plot_stiffness, plot_tolerance
 from .scenes import variant_scene, say_to
@@ -24,7 +25,7 @@ def run_stress(*, out_dir="reports/stress", quick=False, n_fuzz=200, seed=0, pro
         Output folder, created if missing.
     quick : bool
         A tiny version of every section (few widths, 2 tolerances, 5 s long run, 3 fuzz
-        scenes, 2 stiffness values), for tests.
+        scenes, 2 stiffness values, 5 hostile cases), for tests.
     n_fuzz : int
         Fuzz scenes (3 with ``quick``).
     seed : int
@@ -60,6 +61,7 @@ def run_stress(*, out_dir="reports/stress", quick=False, n_fuzz=200, seed=0, pro
     eom = timed("end_of_motion", end_of_motion_section, quick=quick, progress=progress)
     stiffness = timed("stiffness", stiffness_section, quick=quick, progress=progress)
     fuzz, records = timed("fuzz", fuzz_section, n=n_fuzz, seed=seed, progress=progress)
+    hostile = timed("hostile", hostile_section, quick=quick, progress=progress)
 
     curves = [r.pop("_curve") for r in eom["rows"]]
     summary = {
@@ -79,6 +81,7 @@ def run_stress(*, out_dir="reports/stress", quick=False, n_fuzz=200, seed=0, pro
         "end_of_motion": eom,
         "stiffness": stiffness,
         "fuzz": fuzz,
+        "hostile": hostile,
         "section_s": timings,
     }
     say("plots")
