@@ -7,6 +7,7 @@ interrupted (Ctrl-C), 143 terminated (SIGTERM); either leaves the unfinished sta
 import argparse
 import contextlib
 import math
+import os
 import signal
 import sys
 import warnings
@@ -199,6 +200,10 @@ def cmd_docs(args):
 def cmd_sweep(args):
     from .studies.sweep import run_sweep
 
+    cores = os.cpu_count() or 1
+    if args.workers and args.workers > cores and not args.oversubscribe:
+        raise SceneError("--workers", f"{args.workers} workers on {cores} cores would oversubscribe them",
+                         f"give at most {cores}, or add --oversubscribe")
     out = Path(args.output or Path("reports") / "sweep" / Path(args.spec).stem)
     table = run_sweep(args.spec, out=out, scheduler=args.scheduler, workers=args.workers, progress=_print_progress)
     print(f"sweep: {len(table.rows)} scenes -> {out}")
@@ -366,6 +371,7 @@ def build_parser():
     sweep.add_argument("--scheduler", metavar="ADDRESS",
                        help="a Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: local processes)")
     sweep.add_argument("--workers", type=whole_number(1), metavar="N", help="local worker processes (default: cores)")
+    sweep.add_argument("--oversubscribe", action="store_true", help="allow more --workers than cores")
     sweep.set_defaults(func=cmd_sweep)
 
     run = sub.add_parser("run", help="the whole pipeline on scenes of the params file, skipping up-to-date stages",

@@ -135,6 +135,13 @@ def test_counts_and_seeds_are_whole_numbers_in_range(capsys, workdir, argv, opti
     assert not (workdir / "study").exists()
 
 
+def test_more_workers_than_cores_needs_oversubscribe(capsys, workdir):
+    code = main(["sweep", "spec.yaml", "--workers", str(2 * (os.cpu_count() or 1)), "-o", "study"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "--workers:" in err[0] and "--oversubscribe" in err[0], err
+    assert not (workdir / "study").exists()
+
+
 class _no_exit:
     def __enter__(self):
         return self

@@ -145,6 +145,11 @@ def _stress_lines(stress):
         f"- **Long run** ({long_run['t_end']:g} s without dissipation): energy drift "
         f"{_g(long_run['energy_drift'], 2)}, constraint residual {_g(long_run['max_constraint_residual'], 2)}, "
         f"{long_run['steps']:,} steps in {_g(long_run['run_s'], 2)} s.",
+        *([f"- **Hostile input** ({stress['hostile']['cases']} commands a hostile user would try, each in a fresh "
+           f"process): " + ", ".join(f"{n} {k}" for k, n in sorted(stress["hostile"]["outcomes"].items()))
+           + f"; {stress['hostile']['as_expected']} as a user should see them"
+           + (f" (not: {', '.join(stress['hostile']['unexpected'])})" if stress["hostile"]["unexpected"] else "")
+           + "."] if "hostile" in stress else []),
         f"- **Tolerance** (smooth friction, {stress['tolerance_settings']['t_end']:g} s): the error is "
         f"proportional to rtol^{stress['tolerance_order']:.2f}.",
         "",

@@ -58,6 +58,8 @@ def cases():
         ("stress --seed -1", {}, [["stress", "--seed", "-1"]], "refused"),
         ("bench --repeats 0", {}, [["bench", "--repeats", "0"]], "refused"),
         ("sweep --workers 0", {}, [["sweep", "spec.yaml", "--workers", "0"]], "refused"),
+        ("sweep --workers beyond the cores", {}, [["sweep", "spec.yaml", "--workers", str(4 * (os.cpu_count() or 1))]],
+         "refused"),
         ("sweep at an unreachable scheduler", {**params, "spec.yaml": yaml.safe_dump(
             {"base": "pseudosteady", "grid": {"disk.E": [1e11]}})},
          [["sweep", "spec.yaml", "--scheduler", "tcp://127.0.0.1:1", "-o", "sw"]], "refused"),
