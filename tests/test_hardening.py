@@ -29,7 +29,7 @@ from conftest import make_scene
     ("disk.c=1e-120", "disk.c: must be between 0.0001 R and R"),
     ("initial.theta_deg=1e-298", "initial.theta_deg: must be in [0.001, 90)"),
     ("initial.theta_deg=0.5", "initial.theta_deg: is below the stop angle solver.theta_min_deg = 1"),
-    ("disk.E=1e300", "disk.E: must be in [1000, 1e+13]"),
+    ("disk.E=1e300", "disk.E: must be in [1000, 1e+16]"),
     ("t_end=1e6", "t_end: 1e+06 s at 2000 Hz needs ~1,800,000 MB of working memory"),
 ], ids=lambda v: v.split("=")[0] if "=" in v and ":" not in v else None)
 def test_values_beyond_what_can_run_are_refused_with_their_range(tmp_path, capsys, override, message):

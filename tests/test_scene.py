@@ -88,7 +88,7 @@ BAD = [
     ("missing-t_end", {"t_end": DELETE}, "t_end: missing"),
     ("missing-initial", {"initial": DELETE}, "initial: missing"),
     ("missing-kind", {"initial.kind": DELETE}, "initial.kind: missing"),
-    ("E-negative", {"disk.E": -1.0}, "disk.E: must be in [1000, 1e+13], got -1.0"),
+    ("E-negative", {"disk.E": -1.0}, "disk.E: must be in [1000, 1e+16], got -1.0"),
     ("E-word", {"disk.E": "193 GPa"}, "disk.E: expected a number"),
     ("E-list", {"disk.E": [193e9]}, "disk.E: expected a number, got a list"),
     ("E-bool", {"disk.E": True}, "disk.E: expected a number, got a boolean"),
@@ -283,7 +283,7 @@ def test_bad_override(params, override, expected):
 def test_bad_override_value_is_blamed_on_the_override(params):
     with pytest.raises(SceneError) as info:
         load_scene("pseudosteady", params=params, overrides=["disk.E=-5"])
-    assert str(info.value).startswith("disk.E: must be in [1000, 1e+13], got -5.0 (from --set disk.E=-5)")
+    assert str(info.value).startswith("disk.E: must be in [1000, 1e+16], got -5.0 (from --set disk.E=-5)")
 
 
 def test_error_in_params_names_file_and_scene(tmp_path):

@@ -48,7 +48,7 @@ def _choices(values) -> str:
 class Disk(Block):
     """Material and geometry: E (Pa), rho (kg/m^3), nu (-), R (m), c (thickness, m)."""
 
-    E: Real = field("give Young's modulus in Pa, e.g. 193e9", ge=1e3, le=1e13)
+    E: Real = field("give Young's modulus in Pa, e.g. 193e9", ge=1e3, le=1e16)  # above ~1e13: a numerically rigid disk
     rho: Real = field("give the density in kg/m^3, e.g. 7860", ge=1.0, le=1e5)
     nu: Real = field("give Poisson's ratio, strictly between -1 and 0.5, e.g. 0.30", gt=-1, lt=0.5)
     R: Real = field("give the disk radius in m, e.g. 0.5", ge=1e-4, le=100.0)
