@@ -18,7 +18,7 @@ from .io import check_target, read_json
 from .scene import SceneError, load_scene, scene_names
 from . import stages
 from .stages.common import (
-    AUDIO, RUN, SUMMARY, TRAJECTORY, OutputError, analysis_digest, recorded_digest, render_digest, simulation_digest,
+    AUDIO, RUN, SUMMARY, OutputError, analysis_digest, intact, recorded_digest, render_digest, simulation_digest,
 )
 
 DEFAULT_PARAMS = "params.yaml"
@@ -71,7 +71,8 @@ def _simulate_one(ref, out_dir, *, params, fs, overrides, quiet, force=True):
 
 
 def _up_to_date(out_dir, scene, fs):
-    return (out_dir / TRAJECTORY).exists() and recorded_digest(out_dir / RUN) == simulation_digest(scene, fs)
+    record = read_json(out_dir / RUN)
+    return recorded_digest(out_dir / RUN) == simulation_digest(scene, fs) and intact(out_dir, record)
 
 
 def _analyze_one(run_dir, *, scene=None, force=True):
@@ -79,7 +80,8 @@ def _analyze_one(run_dir, *, scene=None, force=True):
     run_dir = Path(run_dir)
     if not force and scene is not None:
         record = read_json(run_dir / RUN)
-        if record is not None and recorded_digest(run_dir / SUMMARY) == analysis_digest(scene, record):
+        if (record is not None and recorded_digest(run_dir / SUMMARY) == analysis_digest(scene, record)
+                and intact(run_dir, read_json(run_dir / SUMMARY))):
             print(f"{run_dir.name}: analyze up to date in {run_dir}", file=sys.stderr)
             return
     summary = stages.run_analyze(run_dir, scene=scene)

@@ -101,3 +101,28 @@ def test_a_completion_mark_naming_a_file_outside_the_run_is_not_followed(tmp_pat
         read_audio_record(run_dir)
     (run_dir / "audio.json").write_text(json.dumps({"files": [{"path": "audio/pitch.wav", "kind": "pitch"}]}))
     assert read_audio_record(run_dir)["files"][0]["path"] == "audio/pitch.wav"
+
+
+def test_a_truncated_trajectory_is_named_and_never_taken_as_up_to_date(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump({"scenes": {"short": paper_scene(t_end=0.3)}}))
+    assert main(["simulate", "short", "-q"]) == 0
+    npz = tmp_path / "data" / "short" / "trajectory.npz"
+    npz.write_bytes(npz.read_bytes()[: npz.stat().st_size // 2])
+    capsys.readouterr()
+    assert main(["analyze", "data/short"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "trajectory.npz: is not the file run.json vouches for" in err[0], err
+    assert "euler-disk simulate" in err[0]
+    assert main(["run", "short", "-q"]) == 0          # run sees it is not up to date and simulates again
+    assert "simulate up to date" not in capsys.readouterr().err
+    stages.run_analyze(tmp_path / "data" / "short")   # the new pair is whole
+
+
+def test_the_report_refuses_an_analysis_of_another_trajectory(tmp_path):
+    run_dir = tmp_path / "steel"
+    stages.run_simulate(make_scene("steel", t_end=0.3), run_dir)
+    stages.run_analyze(run_dir)
+    stages.run_simulate(make_scene("steel", t_end=0.3, disk={"E": 96.5e9}), run_dir)   # re-simulated, not analyzed
+    with pytest.raises(SceneError, match=r"analysis.json: was made from another trajectory .* 'euler-disk analyze"):
+        stages.run_report(run_dir, tmp_path / "reports" / "steel")

@@ -7,7 +7,7 @@ from ..analysis.measure import ANALYSES, measure
 from ..io import write_csv, write_json, write_npz
 from ..scene import SceneError, scene_from_dict
 from .common import (
-    PLOT, RUN, SUMMARY, TRACKS, TRAJECTORY, analysis_digest, prepare_output_dir, read_outputs, stage_params,
+    PLOT, RUN, SUMMARY, TRACKS, TRAJECTORY, analysis_digest, prepare_output_dir, read_outputs, stage_params, vouch,
 )
 
 #: Columns of tracks.csv (the DVC plot): frame time and the frequency tracks, s and Hz.
@@ -75,10 +75,12 @@ def run_analyze(run_dir, *, scene=None, out_dir=None):
     out_dir = prepare_output_dir(out_dir or run_dir)
     result = measure(signals, scene, record["fs_hz"], analyses=analyses)
     summary = {"scene": scene.name, "input_digest": analysis_digest(scene, record), "stop_reason": record["stop_reason"],
-               "t_stop_s": record["t_stop_s"], **result.summary}
+               "t_stop_s": record["t_stop_s"], "trajectory_digest": (record.get("files") or {}).get(TRAJECTORY),
+               **result.summary}
     (out_dir / SUMMARY).unlink(missing_ok=True)  # analysis.json is the completion mark, written last
     write_npz(out_dir / TRACKS, result.tracks)
     write_csv(out_dir / PLOT, {name: result.tracks[name] for name in PLOT_COLUMNS if name in result.tracks}
               or {"t": np.zeros(0)})
+    summary = vouch(summary, out_dir, TRACKS)
     write_json(out_dir / SUMMARY, summary)
     return summary

@@ -113,6 +113,32 @@ def recorded_digest(path):
     return record.get("input_digest") if isinstance(record, dict) else None
 
 
+def file_digest(path):
+    """SHA-256 (hex) of the bytes of the file at ``path``."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as stream:
+        for block in iter(lambda: stream.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def vouch(record, out_dir, *names):
+    """``record`` with ``files``: the digest of each file ``names`` in ``out_dir`` that the
+    completion mark vouches for (the next stage checks them, :func:`read_outputs`)."""
+    return {**record, "files": {name: file_digest(Path(out_dir) / name) for name in names}}
+
+
+def intact(run_dir, record):
+    """True when every file ``record["files"]`` vouches for is in ``run_dir`` with that digest."""
+    files = record.get("files") if isinstance(record, dict) else None
+    if not isinstance(files, dict):
+        return False
+    try:
+        return all(file_digest(Path(run_dir) / name) == digest for name, digest in files.items())
+    except OSError:
+        return False
+
+
 def read_outputs(run_dir, mark, arrays, *, command):
     """``(record, arrays)`` of one stage's outputs in ``run_dir``.
 
@@ -128,13 +154,18 @@ def read_outputs(run_dir, mark, arrays, *, command):
     Raises
     ------
     pipeline.scene.SceneError
-        When either is missing or unreadable, naming ``command`` as the fix.
+        When either is missing or unreadable, or ``arrays`` is not the file ``mark`` vouches for
+        (truncated, edited, or written by another run: :func:`vouch`), naming ``command`` as the fix.
     """
     from ..scene import SceneError
 
     run_dir = Path(run_dir)
     try:
         record = json.loads((run_dir / mark).read_text())
+        vouched = (record.get("files") or {}).get(arrays) if isinstance(record, dict) else None
+        if vouched is not None and file_digest(run_dir / arrays) != vouched:
+            raise SceneError(str(run_dir / arrays), f"is not the file {mark} vouches for (truncated, edited or "
+                             "written by another run)", f"run '{command}' again")
         with np.load(run_dir / arrays) as npz:
             data = {name: npz[name] for name in npz.files}
     except (OSError, ValueError) as exc:

@@ -13,8 +13,9 @@ from ..analysis.natural import instantaneous_frequency, stick_mask
 from ..io import read_json, write_png
 from ..physics.kinematics import contact_path
 from ..report import figures
+from ..scene import SceneError
 from .analyze import load_run
-from .common import RUN, SUMMARY, TRACKS, prepare_output_dir, read_audio_record
+from .common import RUN, SUMMARY, TRACKS, TRAJECTORY, prepare_output_dir, read_audio_record, read_outputs
 
 
 #: Samples a spectrogram needs (shorter runs get the time series only).
@@ -167,12 +168,14 @@ def run_report(run_dir, out_dir):
         The files written.
     """
     s, record = load_run(run_dir)
-    out_dir = prepare_output_dir(out_dir)
-    tracks = None
+    tracks = summary = None
     if (Path(run_dir) / TRACKS).exists():
-        with np.load(Path(run_dir) / TRACKS) as npz:
-            tracks = {name: npz[name] for name in npz.files}
-    summary = read_json(Path(run_dir) / SUMMARY)
+        summary, tracks = read_outputs(run_dir, SUMMARY, TRACKS, command=f"euler-disk analyze {run_dir}")
+        made_from, current = summary.get("trajectory_digest"), (record.get("files") or {}).get(TRAJECTORY)
+        if made_from and current and made_from != current:
+            raise SceneError(str(Path(run_dir) / SUMMARY), "was made from another trajectory than the one in "
+                             "the run folder", f"run 'euler-disk analyze {run_dir}' again")
+    out_dir = prepare_output_dir(out_dir)
     written = []
     for name, _ in planned_figures(run_dir):
         write_png(_draw(name, s, record, tracks, summary, run_dir), out_dir / name, dpi=90)

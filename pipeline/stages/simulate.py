@@ -1,7 +1,7 @@
 """The simulate stage: scene -> ``trajectory.npz`` + ``run.json``."""
 from ..io import write_json, write_npz
 from ..simulation import SIGNALS, check_working_memory, simulate
-from .common import RUN, TRAJECTORY, package_version, prepare_output_dir, simulation_digest
+from .common import RUN, TRAJECTORY, package_version, prepare_output_dir, simulation_digest, vouch
 
 
 def run_simulate(scene, out_dir, *, fs=None, progress=None):
@@ -44,5 +44,6 @@ def run_simulate(scene, out_dir, *, fs=None, progress=None):
     # run.json is the completion mark, written last: a run killed in between leaves none.
     (out_dir / RUN).unlink(missing_ok=True)
     write_npz(out_dir / TRAJECTORY, {name: traj.signals[name] for name in SIGNALS})
+    record = vouch(record, out_dir, TRAJECTORY)
     write_json(out_dir / RUN, record)
     return record
