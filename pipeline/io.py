@@ -51,7 +51,11 @@ def atomic_path(path):
     """
     path = Path(path)
     check_target(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.name}-")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".tmp-{path.name}-")
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot be written ({exc.strerror or exc}); choose a folder you can write "
+                          "to") from None
     os.close(fd)
     umask = os.umask(0o022)  # read the process's umask (set back at once)
     os.umask(umask)
@@ -61,9 +65,12 @@ def atomic_path(path):
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and not isinstance(exc, OutputError):  # a full disk, a quota, a lost mount
+            raise OutputError(f"{path}: cannot be written ({exc.strerror or exc}); the previous file is kept; "
+                              "free space or choose another output folder") from None
         raise
 
 

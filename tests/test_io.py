@@ -44,3 +44,29 @@ def test_compare_into_a_directory_is_one_line_and_exit_2(tmp_path, capsys, monke
     code = main(["compare", "a", "b", "-o", "taken"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "taken" in err[0], err
+
+
+def test_a_full_disk_keeps_the_previous_outputs_and_is_one_line(tmp_path, capsys, monkeypatch):
+    import errno
+
+    import numpy as np
+    import yaml
+
+    from pipeline.scene import paper_scene
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump({"scenes": {"short": paper_scene(t_end=0.2)}}))
+    assert main(["simulate", "short", "-q"]) == 0
+    run_dir = tmp_path / "data" / "short"
+    before = {name: (run_dir / name).read_bytes() for name in ("run.json", "trajectory.npz")}
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(np, "savez", full)
+    capsys.readouterr()
+    assert main(["simulate", "short", "-q", "--set", "t_end=0.3"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "trajectory.npz: cannot be written (No space left on device)" in err[0], err
+    assert {name: (run_dir / name).read_bytes() for name in before} == before   # the last good output, whole
+    assert sorted(p.name for p in run_dir.iterdir()) == ["run.json", "trajectory.npz"]

@@ -77,7 +77,7 @@ def run_analyze(run_dir, *, scene=None, out_dir=None):
     summary = {"scene": scene.name, "input_digest": analysis_digest(scene, record), "stop_reason": record["stop_reason"],
                "t_stop_s": record["t_stop_s"], "trajectory_digest": (record.get("files") or {}).get(TRAJECTORY),
                **result.summary}
-    (out_dir / SUMMARY).unlink(missing_ok=True)  # analysis.json is the completion mark, written last
+    # analysis.json, the completion mark, is written last and vouches for analysis.npz by its digest
     write_npz(out_dir / TRACKS, result.tracks)
     write_csv(out_dir / PLOT, {name: result.tracks[name] for name in PLOT_COLUMNS if name in result.tracks}
               or {"t": np.zeros(0)})

@@ -41,8 +41,9 @@ def run_simulate(scene, out_dir, *, fs=None, progress=None):
                   "Fx": "N", "Fy": "N", "Fz": "N", "energy": "J", "dissipated": "J"},
         "version": package_version(),
     }
-    # run.json is the completion mark, written last: a run killed in between leaves none.
-    (out_dir / RUN).unlink(missing_ok=True)
+    # run.json, the completion mark, is written last and vouches for the trajectory by its digest:
+    # a run that fails or is killed in between leaves the previous pair, or a trajectory the
+    # previous mark does not vouch for (which the next stage refuses), never a new mark.
     write_npz(out_dir / TRAJECTORY, {name: traj.signals[name] for name in SIGNALS})
     record = vouch(record, out_dir, TRAJECTORY)
     write_json(out_dir / RUN, record)
