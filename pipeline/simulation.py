@@ -15,6 +15,7 @@ from .integrate.steppers import CompiledStepper
 from .physics import parameters as P
 from .physics import switching
 from .physics.dynamics import friction_switch, holding_ratio
+from .physics.friction import EXACT
 from .physics.kinematics import rotation_matrix
 from .schema.errors import SceneError
 
@@ -30,7 +31,7 @@ def watched_events(p):
     watched by the compiled loop only."""
     theta_min = float(p[P.THETA_MIN])
     out = [(0, lambda y, p: y[P.THETA] - theta_min)]
-    if p[P.SIGN_LAW] == physics.SIGN_LAWS.index("exact"):
+    if p[P.SIGN_LAW] == EXACT:
         for term in range(3):
             if p[P.D1 + term] > 0.0:
                 out.append((physics.STOP_EVENTS + term, lambda y, p, term=term: friction_switch(
@@ -162,9 +163,14 @@ def sample_rate(scene):
 BYTES_PER_SAMPLE = 900
 
 
+def sample_count(t_end, fs):
+    """Samples at ``k / fs`` in [0, ``t_end``] (s, Hz), the end included up to rounding."""
+    return int(math.floor(t_end * fs + 1e-9)) + 1
+
+
 def working_memory_mb(scene, fs):
     """Estimated peak working memory of simulating ``scene`` sampled at ``fs`` Hz, MB."""
-    return (math.floor(scene.t_end * fs + 1e-9) + 1) * BYTES_PER_SAMPLE / 1e6
+    return sample_count(scene.t_end, fs) * BYTES_PER_SAMPLE / 1e6
 
 
 def check_working_memory(scene, fs=None):
@@ -198,7 +204,7 @@ def disk_problem(scene, *, fs=None):
     y = initial_state(scene)
     atol = absolute_tolerance(scene, y, scene.solver.rtol)
     return driver.Problem(system=DISK, y0=physics.to_integration(y, p), p=p, t_end=float(scene.t_end),
-                          fs=fs, n_samples=int(math.floor(scene.t_end * fs + 1e-9)) + 1,
+                          fs=fs, n_samples=sample_count(scene.t_end, fs),
                           rtol=float(scene.solver.rtol), atol=atol)
 
 
