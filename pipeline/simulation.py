@@ -66,7 +66,8 @@ class Trajectory:
         Sample rate, Hz; sample k is at t = k / fs.
     stop_reason : str
         ``t_end``, ``theta_min``, ``liftoff``, ``step_size_collapse``, ``nonfinite_state``,
-        ``max_steps`` or ``friction_chatter``.
+        ``max_steps``, ``friction_chatter`` or ``constraint_residual`` (a sample beyond
+        :data:`CONSTRAINT_BOUND`).
     t_stop : float
         Time at which the integration ended, s.
     final_state : ndarray, shape (11,)
@@ -240,11 +241,19 @@ def trajectory(problem, sol, *, stats=None):
     """
     p = problem.p
     signals = sample_signals(physics.to_physical(sol.y, p), p, problem.fs, pieces=sol.pieces)
+    stop_reason, t_stop = sol.stop_reason, sol.t_stop
+    final_state = physics.to_physical(sol.y_stop, sol.pieces[-1][1])
+    beyond = np.flatnonzero(np.maximum(*constraint_residuals(signals, p)) > CONSTRAINT_BOUND)
+    if beyond.size:  # the run ends at the last sample within the bound (the start is always kept)
+        k = max(int(beyond[0]), 1)
+        signals = {name: values[:k] for name, values in signals.items()}
+        p_k = next(p_j for j, p_j in reversed(sol.pieces) if j <= k - 1)
+        stop_reason, t_stop = "constraint_residual", float(signals["t"][-1])
+        final_state = physics.to_physical(sol.y[k - 1], p_k)
     stats_out = dict(sol.stats, compile_s=sol.compile_s, run_s=sol.run_s, **(stats or {}),
                      friction_segments=sol.segments)
-    return Trajectory(signals=signals, fs=problem.fs, stop_reason=sol.stop_reason, t_stop=sol.t_stop,
-                      final_state=physics.to_physical(sol.y_stop, sol.pieces[-1][1]), stats=stats_out,
-                      checks=budget_checks(signals, p))
+    return Trajectory(signals=signals, fs=problem.fs, stop_reason=stop_reason, t_stop=t_stop,
+                      final_state=final_state, stats=stats_out, checks=budget_checks(signals, p))
 
 
 def sample_signals(Y, p, fs, *, pieces=None):
@@ -273,14 +282,20 @@ def sample_signals(Y, p, fs, *, pieces=None):
     return s
 
 
-def budget_checks(s, p):
-    """Largest constraint residuals and energy-budget error along the samples.
+#: Largest constraint residual a sample may have (relative, :func:`constraint_residuals`).
+#: Runs keep ~1e-14, round-off; far above it the arithmetic has lost the motion (e.g. an
+#: angle so large that its increments fall below its last bit), and the run ends there as
+#: ``constraint_residual``, keeping the samples before.
+CONSTRAINT_BOUND = 1e-8
 
-    Returns a dict with ``holonomic_residual`` = max |z1^2 - R^2 (a31^2 + a32^2)| / R^2
-    (Eq. 8), ``rolling_residual`` = the largest of |x1' z1 - R^2 (a11' a31 + a12' a32)|
-    and its y twin (Eqs. 9-10) over R z1 max|omega| (dimensionless; A' is formed from the
-    partial derivatives of Eq. (4), independently of the kernel), and
-    ``energy_budget_error`` = max |E(t) + W(t) - E(0)| / E(0).
+
+def constraint_residuals(s, p):
+    """Per-sample residuals of the contact constraints, dimensionless.
+
+    Returns ``(holonomic, rolling)``, arrays of shape (n_samples,): |z1^2 - R^2 (a31^2 + a32^2)| / R^2
+    (Eq. 8), and the larger of |x1' z1 - R^2 (a11' a31 + a12' a32)| and its y twin (Eqs. 9-10)
+    over R z1 max|omega| (A' formed from the partial derivatives of Eq. (4), independently of
+    the kernel).
     """
     radius = p[P.RADIUS]
     a, a_dot = rotation_matrix(s["phi"], s["theta"], s["psi"], rates=(s["phidot"], s["thetadot"], s["psidot"]))
@@ -290,7 +305,16 @@ def budget_checks(s, p):
     ry = s["y1dot"] * z1 - radius ** 2 * (a_dot[:, 1, 0] * a[:, 2, 0] + a_dot[:, 1, 1] * a[:, 2, 1])
     omega = np.sqrt(s["phidot"] ** 2 + s["thetadot"] ** 2 + s["psidot"] ** 2)
     speed = radius * np.max(omega, initial=1e-300) * np.maximum(z1, 1e-300)
-    rolling = np.maximum(np.abs(rx), np.abs(ry)) / speed
+    return holonomic, np.maximum(np.abs(rx), np.abs(ry)) / speed
+
+
+def budget_checks(s, p):
+    """Largest constraint residuals and energy-budget error along the samples.
+
+    Returns a dict with ``holonomic_residual`` and ``rolling_residual``, the largest of
+    :func:`constraint_residuals`, and ``energy_budget_error`` = max |E(t) + W(t) - E(0)| / E(0).
+    """
+    holonomic, rolling = constraint_residuals(s, p)
     budget = s["energy"] + s["dissipated"]
     return {
         "holonomic_residual": float(np.max(holonomic, initial=0.0)),

@@ -14,6 +14,9 @@ from pipeline._numba_cache import kernel
 from pipeline.cli import main
 from pipeline.scene import SceneError, load_scene, paper_scene
 from pipeline.stages.common import read_audio_record
+from pipeline import simulation as sim
+from pipeline.integrate import driver
+from pipeline.integrate.steppers import CompiledStepper
 from pipeline.simulation import simulate
 
 from conftest import make_scene
@@ -52,6 +55,34 @@ def test_cyclic_angles_are_reduced_at_load():
     assert 0.0 <= scene.initial.phi_deg < 360.0 and scene.initial.psi_deg == pytest.approx(354.5)
     traj = simulate(make_scene(t_end=0.2, initial={"kind": "pseudosteady", "theta_deg": 20, "phi_deg": 1e300}))
     assert traj.stop_reason == "t_end" and traj.checks["rolling_residual"] < 1e-9
+
+
+def test_a_start_whose_arithmetic_has_lost_the_constraints_ends_as_constraint_residual():
+    """phi = 1e300 rad in a state start (radians are not reduced): its trig is off by O(1)."""
+    theta, radius = 0.3, 0.5
+    q = [0.0, 0.0, radius * math.sin(theta), 1e300, theta, 0.0, 0.0]
+    velocity = [0.2748436740445789, 0.39067621722007473, 0.0]   # rho x omega as the schema computes it
+    traj = simulate(make_scene(t_end=0.3, initial={"kind": "state", "q": q, "qdot": [*velocity, 1, 0, 0, 0]}))
+    assert traj.stop_reason == "constraint_residual" and traj.signals["t"].size == 1 and traj.t_stop == 0.0
+    assert traj.checks["rolling_residual"] > sim.CONSTRAINT_BOUND
+
+
+def test_a_run_ends_at_the_last_sample_within_the_constraint_bound(monkeypatch):
+    scene = make_scene(t_end=0.3)
+    problem = sim.disk_problem(scene)
+    sol = driver.run(problem, CompiledStepper(sim.integrate_disk, method="auto"))
+    full = sim.trajectory(problem, sol)
+    holonomic, rolling = sim.constraint_residuals(full.signals, problem.p)
+    residual = np.maximum(holonomic, rolling)
+    bound = float(residual[:residual.size // 2].max())   # the first half's largest: exceeded later on
+    first = int(np.flatnonzero(residual > bound)[0])
+    assert residual.max() < 1e-12 and first >= residual.size // 2
+    monkeypatch.setattr(sim, "CONSTRAINT_BOUND", bound)
+    cut = sim.trajectory(problem, sol)
+    assert cut.stop_reason == "constraint_residual" and cut.signals["t"].size == first
+    assert cut.t_stop == full.signals["t"][first - 1]
+    assert np.array_equal(cut.final_state[:5], [full.signals[k][first - 1] for k in ("x1", "y1", "phi", "theta", "psi")])
+    assert cut.checks["rolling_residual"] <= bound
 
 
 def test_a_division_by_zero_in_a_kernel_is_inf_not_an_exception():
