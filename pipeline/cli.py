@@ -107,7 +107,8 @@ def _render_one(run_dir, *, scene=None, quiet=False, force=True):
     run_dir = Path(run_dir)
     if not force and scene is not None:
         summary = read_json(run_dir / SUMMARY)
-        if summary is not None and recorded_digest(run_dir / AUDIO) == render_digest(scene, summary):
+        if (summary is not None and recorded_digest(run_dir / AUDIO) == render_digest(scene, summary)
+                and intact(run_dir, read_json(run_dir / AUDIO))):
             print(f"{run_dir.name}: render up to date in {run_dir}", file=sys.stderr)
             return
     progress = None if quiet else Progress(f"render {run_dir.name}", fraction=True)

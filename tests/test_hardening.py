@@ -13,7 +13,7 @@ from pipeline import stages
 from pipeline._numba_cache import kernel
 from pipeline.cli import main
 from pipeline.scene import SceneError, load_scene, paper_scene
-from pipeline.stages.common import read_audio_record
+from pipeline.stages.common import file_digest, read_audio_record
 from pipeline import simulation as sim
 from pipeline.integrate import driver
 from pipeline.integrate.steppers import CompiledStepper
@@ -130,7 +130,10 @@ def test_a_completion_mark_naming_a_file_outside_the_run_is_not_followed(tmp_pat
     with pytest.raises(SceneError, match=r"audio.json: names a file the render stage does not write "
                                          r"\('../../../etc/hostname'\); run 'euler-disk render .*' again"):
         read_audio_record(run_dir)
-    (run_dir / "audio.json").write_text(json.dumps({"files": [{"path": "audio/pitch.wav", "kind": "pitch"}]}))
+    (run_dir / "audio").mkdir()
+    (run_dir / "audio" / "pitch.wav").write_bytes(b"RIFF")
+    entry = {"path": "audio/pitch.wav", "kind": "pitch", "sha256": file_digest(run_dir / "audio" / "pitch.wav")}
+    (run_dir / "audio.json").write_text(json.dumps({"files": [entry]}))
     assert read_audio_record(run_dir)["files"][0]["path"] == "audio/pitch.wav"
 
 
@@ -150,10 +153,22 @@ def test_a_truncated_trajectory_is_named_and_never_taken_as_up_to_date(tmp_path,
     stages.run_analyze(tmp_path / "data" / "short")   # the new pair is whole
 
 
-def test_the_report_refuses_an_analysis_of_another_trajectory(tmp_path):
-    run_dir = tmp_path / "steel"
-    stages.run_simulate(make_scene("steel", t_end=0.3), run_dir)
-    stages.run_analyze(run_dir)
-    stages.run_simulate(make_scene("steel", t_end=0.3, disk={"E": 96.5e9}), run_dir)   # re-simulated, not analyzed
-    with pytest.raises(SceneError, match=r"analysis.json: was made from another trajectory .* 'euler-disk analyze"):
-        stages.run_report(run_dir, tmp_path / "reports" / "steel")
+def test_no_stage_publishes_an_analysis_of_another_trajectory(tmp_path):
+    data = tmp_path / "data"
+    for name, E in (("steel", 193e9), ("soft", 96.5e9)):
+        stages.run_simulate(make_scene(name, t_end=0.3, disk={"E": E}), data / name)
+        stages.run_analyze(data / name)
+    assert stages.run_compare(data / "steel", data / "soft", tmp_path / "c.json")["differs_in"] == ["disk.E"]
+    stages.run_simulate(make_scene("steel", t_end=0.3, disk={"E": 150e9}), data / "steel")  # not analyzed again
+    stale = r"steel/analysis.json: was made from another trajectory .* 'euler-disk analyze .*steel' again"
+    with pytest.raises(SceneError, match=stale):
+        stages.run_report(data / "steel", tmp_path / "reports" / "steel")
+    with pytest.raises(SceneError, match=stale):
+        stages.run_compare(data / "steel", data / "soft", tmp_path / "c.json")
+    with pytest.raises(SceneError, match=stale):
+        stages.run_index(["steel", "soft"], data_dir=data, reports_dir=tmp_path / "reports")
+    with pytest.raises(SceneError, match=stale):
+        stages.run_render(data / "steel")
+    (data / "soft" / "trajectory.npz").write_bytes(b"")                               # truncated
+    with pytest.raises(SceneError, match=r"soft/trajectory.npz: is not the file run.json vouches for"):
+        stages.run_index(["soft"], data_dir=data, reports_dir=tmp_path / "reports")

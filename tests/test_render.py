@@ -13,6 +13,8 @@ from pipeline.scene import SceneError
 from pipeline.stages import run_analyze, run_simulate
 from pipeline.audio.renders import default_transpose
 from pipeline.audio.settings import audio_settings
+from pipeline.stages import render as render_stage
+from pipeline.stages.common import file_digest, read_audio_record
 from pipeline.stages.render import AUDIO, FILENAMES, run_render
 
 from conftest import make_scene
@@ -172,12 +174,41 @@ def test_bad_settings_found_at_render_time_write_nothing(steel, tmp_path):
     for i, (audio, key) in enumerate([({"kinds": ["pitch"], "transpose": 1e5}, "audio.transpose"),
                                       ({"kinds": ["pitch"], "transpose": 2}, "audio.transpose"),
                                       ({"kinds": ["audification"], "speed": 1e4}, "audio.speed"),
-                                      ({"sample_rate": "fast"}, "audio.sample_rate")]):
+                                      ({"sample_rate": "fast"}, "audio.sample_rate"),
+                                      ({"kinds": ["physical"], "settle_s": 1e300}, "audio.settle_s"),
+                                      ({"kinds": ["audification"], "settle_s": T_END + 1}, "audio.settle_s")]):
         out = _copy_with_audio(steel[0], tmp_path / f"run{i}", audio)
-        before = sorted(p.name for p in out.iterdir())
+        before = _contents(out)
         with pytest.raises(SceneError, match=key.replace(".", r"\.")):
             run_render(out)
-        assert sorted(p.name for p in out.iterdir()) == before           # old outputs kept, nothing new
+        assert _contents(out) == before           # old outputs kept, nothing new
+
+
+def _contents(folder):
+    return {p.relative_to(folder).as_posix(): file_digest(p) for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_a_render_that_fails_midway_keeps_the_last_good_one(steel, tmp_path, monkeypatch):
+    out = _copy_with_audio(steel[0], tmp_path / "run", {"kinds": ["physical", "pitch"], "transpose": 32})
+    before = _contents(out)
+
+    def broken(*args, **kwargs):  # the pitch file is written, the physical one made and measured
+        raise RuntimeError("the check broke")
+
+    monkeypatch.setattr(render_stage.audio_check, "pitch_check", broken)
+    with pytest.raises(RuntimeError, match="the check broke"):
+        run_render(out)
+    assert _contents(out) == before and read_audio_record(out)["files"][0]["kind"] == "physical"
+
+
+def test_audio_json_vouches_for_its_files(steel, tmp_path):
+    out = tmp_path / "run"
+    shutil.copytree(steel[0], out)
+    assert all(e["sha256"] == file_digest(out / e["path"]) for e in read_audio_record(out)["files"])
+    y, sr = read_mono(out / FILENAMES["pitch"])
+    sf.write(str(out / FILENAMES["pitch"]), 0.5 * y, sr, subtype="PCM_24")        # edited by hand
+    with pytest.raises(SceneError, match="audio: holds files audio.json does not vouch for.*render"):
+        read_audio_record(out)
 
 
 def test_render_needs_a_current_analysis(steel, tmp_path):

@@ -1,6 +1,7 @@
 """The render settings: a scene's ``audio:`` mapping, validated into :class:`Audio`."""
 from __future__ import annotations
 
+import dataclasses
 from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, field_validator
@@ -9,10 +10,13 @@ from ..schema.errors import SceneError, invalid, kind_of
 from ..schema.types import Block, Positive, Real, Whole, block, field, validate, whole_number
 from .wav import SAMPLE_RATES, SUBTYPES
 
-__all__ = ["KINDS", "Audio", "audio_settings"]
+__all__ = ["KINDS", "SETTLE_S", "Audio", "audio_settings", "settled"]
 
 #: The renders, in the order they are made.
 KINDS = ("physical", "pitch", "audification")
+
+#: The excitation's fade-in when ``settle_s`` is not given, s (at most a quarter of the run).
+SETTLE_S = 1.0
 
 
 @block
@@ -22,7 +26,8 @@ class Audio(Block):
     ``kinds`` (renders, in :data:`KINDS` order), ``sample_rate`` (Hz), ``format`` (WAV
     sample format), ``transpose`` (pitch factor; None: the default rule), ``speed``
     (audification speed-up), ``loss_factor`` (modal loss factor eta), ``modes`` (plate
-    modes), ``loudness`` of the pitch render, ``settle_s`` (fade-in of the excitation, s).
+    modes), ``loudness`` of the pitch render, ``settle_s`` (fade-in of the excitation, s;
+    None: :data:`SETTLE_S`, at most a quarter of the run: :func:`settled`).
     """
 
     kinds: tuple[str, ...] = field(f"give a list from {list(KINDS)}, e.g. [physical, pitch]",
@@ -34,7 +39,8 @@ class Audio(Block):
     loss_factor: Real = field("give a loss factor eta with 0 < eta <= 0.5 (e.g. 0.002)", 0.002, gt=0, le=0.5)
     modes: Whole = field("give a whole number of plate modes from 2 to 40 (e.g. 12)", 12, ge=2, le=40)
     loudness: Literal["amplitude", "constant"] = field("give amplitude or constant", "amplitude")
-    settle_s: Real = field("give a fade-in time of the excitation in s, >= 0 (e.g. 1)", 1.0, ge=0)
+    settle_s: Real | None = field("give a fade-in time of the excitation in s, >= 0 (e.g. 1), or leave it out",
+                                  None, ge=0)
 
     @field_validator("kinds", mode="before")
     @classmethod
@@ -69,3 +75,22 @@ def audio_settings(audio: Any) -> Audio:
         return validate(Audio, audio)
     except SceneError as err:
         raise err.within(None, "audio.") from None
+
+
+def settled(settings: Audio, duration_s: float) -> Audio:
+    """``settings`` with ``settle_s`` resolved for a run of ``duration_s`` seconds.
+
+    The given fade-in, which must be shorter than the run, or :data:`SETTLE_S` capped at a
+    quarter of the run.
+
+    Raises
+    ------
+    SceneError
+        ``audio.settle_s`` when the given fade-in is not shorter than the run.
+    """
+    if settings.settle_s is None:
+        return dataclasses.replace(settings, settle_s=min(SETTLE_S, 0.25 * duration_s))
+    if settings.settle_s >= duration_s:
+        raise SceneError("audio.settle_s", f"a fade-in of {settings.settle_s:g} s is not shorter than the run "
+                         f"({duration_s:.3g} s)", f"give a settle time below {duration_s:.3g} s, or leave it out")
+    return settings

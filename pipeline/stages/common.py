@@ -92,7 +92,8 @@ def read_audio_record(run_dir):
     ------
     pipeline.scene.SceneError
         When an entry names a file the render stage does not write (``audio/<kind>.wav``): a
-        record that points elsewhere (``../../etc/hostname``) is never followed.
+        record that points elsewhere (``../../etc/hostname``) is never followed; or when a file
+        is not the one the record vouches for (:func:`intact`).
     """
     from ..scene import SceneError
 
@@ -104,6 +105,9 @@ def read_audio_record(run_dir):
         if not (isinstance(path, str) and AUDIO_FILE.fullmatch(path)):
             raise SceneError(str(Path(run_dir) / AUDIO), f"names a file the render stage does not write "
                              f"({path!r})", f"run 'euler-disk render {run_dir}' again")
+    if not intact(run_dir, record):
+        raise SceneError(str(Path(run_dir) / AUDIO_DIR), "holds files audio.json does not vouch for (missing, "
+                         "edited, or from another render)", f"run 'euler-disk render {run_dir}' again")
     return record
 
 
@@ -128,10 +132,20 @@ def vouch(record, out_dir, *names):
     return {**record, "files": {name: file_digest(Path(out_dir) / name) for name in names}}
 
 
-def intact(run_dir, record):
-    """True when every file ``record["files"]`` vouches for is in ``run_dir`` with that digest."""
+def vouched(record):
+    """``{file name: SHA-256}`` a completion mark vouches for: its ``files`` mapping (:func:`vouch`),
+    or the ``path`` and ``sha256`` of each entry of its ``files`` list (``audio.json``); None when
+    it vouches for nothing."""
     files = record.get("files") if isinstance(record, dict) else None
-    if not isinstance(files, dict):
+    if isinstance(files, list) and all(isinstance(e, dict) and "sha256" in e for e in files):
+        return {entry["path"]: entry["sha256"] for entry in files}
+    return files if isinstance(files, dict) else None
+
+
+def intact(run_dir, record):
+    """True when every file ``record`` vouches for (:func:`vouched`) is in ``run_dir`` with that digest."""
+    files = vouched(record)
+    if files is None:
         return False
     try:
         return all(file_digest(Path(run_dir) / name) == digest for name, digest in files.items())
@@ -162,8 +176,8 @@ def read_outputs(run_dir, mark, arrays, *, command):
     run_dir = Path(run_dir)
     try:
         record = json.loads((run_dir / mark).read_text())
-        vouched = (record.get("files") or {}).get(arrays) if isinstance(record, dict) else None
-        if vouched is not None and file_digest(run_dir / arrays) != vouched:
+        digest = (vouched(record) or {}).get(arrays)
+        if digest is not None and file_digest(run_dir / arrays) != digest:
             raise SceneError(str(run_dir / arrays), f"is not the file {mark} vouches for (truncated, edited or "
                              "written by another run)", f"run '{command}' again")
         with np.load(run_dir / arrays) as npz:
@@ -172,6 +186,38 @@ def read_outputs(run_dir, mark, arrays, *, command):
         raise SceneError(str(run_dir), f"no complete {mark} and {arrays} ({exc.__class__.__name__}: "
                          f"{getattr(exc, 'strerror', None) or exc})", f"run '{command}' first") from None
     return record, data
+
+
+def read_run_record(run_dir):
+    """``run.json`` of ``run_dir``, or None when there is none; SceneError naming the fix when
+    ``trajectory.npz`` is not the file it vouches for (truncated, edited, another run's)."""
+    from ..scene import SceneError
+
+    record = read_json(Path(run_dir) / RUN)
+    if record is not None and not intact(run_dir, record):
+        raise SceneError(str(Path(run_dir) / TRAJECTORY), f"is not the file {RUN} vouches for (missing, truncated, "
+                         "edited or written by another run)", f"run 'euler-disk simulate SCENE -o {run_dir}' again")
+    return record
+
+
+def read_analysis(run_dir, record):
+    """``(summary, tracks)`` of the analyze stage's outputs in ``run_dir`` (:func:`read_outputs`).
+
+    Raises
+    ------
+    pipeline.scene.SceneError
+        When they are missing or incomplete, or were made from another trajectory than the one
+        ``record`` (the folder's ``run.json``) vouches for: an analysis never outlives a re-simulation.
+    """
+    from ..scene import SceneError
+
+    command = f"euler-disk analyze {run_dir}"
+    summary, tracks = read_outputs(run_dir, SUMMARY, TRACKS, command=command)
+    made_from = summary.get("trajectory_digest") if isinstance(summary, dict) else None
+    if made_from is None or made_from != (vouched(record) or {}).get(TRAJECTORY):
+        raise SceneError(str(Path(run_dir) / SUMMARY), "was made from another trajectory than the one in the run "
+                         "folder", f"run '{command}' again")
+    return summary, tracks
 
 
 def prepare_output_dir(path):

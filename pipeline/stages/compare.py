@@ -3,20 +3,19 @@ from pathlib import Path
 
 
 from ..analysis.material import compare_material, material_difference
-from ..io import read_json, write_json
+from ..io import write_json
 from ..scene import SceneError
-from .common import RUN, SUMMARY, TRACKS, prepare_output_dir, read_outputs
+from .common import prepare_output_dir, read_analysis, read_run_record
 
 MATERIAL = ("disk.E", "disk.rho", "disk.nu")
 
 
 def load_analyzed(run_dir):
     """``(scene dict, tracks)`` of an analyzed run folder; SceneError naming the fix."""
-    _, tracks = read_outputs(run_dir, SUMMARY, TRACKS, command=f"euler-disk analyze {run_dir}")
-    record = read_json(Path(run_dir) / RUN) or {}
-    if "scene" not in record:
+    record = read_run_record(run_dir)
+    if not isinstance(record, dict) or "scene" not in record:
         raise SceneError(str(run_dir), "no readable run.json", f"run 'euler-disk simulate SCENE -o {run_dir}' first")
-    return record["scene"], tracks
+    return record["scene"], read_analysis(run_dir, record)[1]
 
 
 def run_compare(dir_a, dir_b, out_file):

@@ -4,11 +4,11 @@ comparisons of every pair of scenes that differ only in E, rho, nu."""
 import os
 from pathlib import Path
 
-from ..io import atomic_path, read_json, read_npz, write_json
+from ..io import atomic_path, read_npz, write_json
 from ..analysis.material import material_pairs
 from ..report import html
 from ..report.claims import paper_claims
-from .common import SUMMARY, TRACKS, TRAJECTORY, prepare_output_dir, read_audio_record
+from .common import SUMMARY, TRAJECTORY, prepare_output_dir, read_analysis, read_audio_record, read_run_record
 from .compare import MATERIAL, run_compare
 from .report import planned_figures
 
@@ -40,13 +40,15 @@ def run_index(scenes, *, data_dir="data", reports_dir="reports"):
     sections = []
     for name in scenes:
         run_dir = data_dir / name
-        run = read_json(run_dir / "run.json")
+        run = read_run_record(run_dir)
         if run is None:
             continue
+        summary, tracks = read_analysis(run_dir, run) if (run_dir / SUMMARY).exists() else (None, None)
         sections.append({
             "name": name,
             "run": run,
-            "analysis": read_json(run_dir / SUMMARY),
+            "analysis": summary,
+            "tracks": tracks,
             "audio": read_audio_record(run_dir),
             "figures": [(f"{name}/{file}", caption) for file, caption in planned_figures(run_dir)],
             "audio_href": Path(os.path.relpath(run_dir, reports_dir)).as_posix(),
@@ -56,8 +58,8 @@ def run_index(scenes, *, data_dir="data", reports_dir="reports"):
     comparisons = [run_compare(data_dir / a, data_dir / b, reports_dir / "compare" / f"{b}_vs_{a}.json")
                    for a, b in material_pairs(named, material=MATERIAL)]
     runs = {s["name"]: {"run": s["run"], "analysis": s["analysis"],
-                        "trajectory": read_npz(data_dir / s["name"] / TRAJECTORY),
-                        "tracks": read_npz(data_dir / s["name"] / TRACKS)} for s in sections}
+                        "trajectory": read_npz(data_dir / s["name"] / TRAJECTORY), "tracks": s["tracks"]}
+            for s in sections}
     claims = paper_claims(runs, comparisons=comparisons)
     write_json(reports_dir / "claims.json", claims)
     page = reports_dir / "index.html"

@@ -8,17 +8,20 @@ and ``DIR/analysis.npz`` and writes, as the scene's ``audio:`` settings ask,
 Every file: ``sample_rate`` 48000 (or 44100), 24-bit PCM (or 32-bit float), mean removed,
 10 ms raised-cosine fades, peak-normalised to -1 dBFS. ``audio.json`` lists the files
 (``path`` relative to DIR, ``kind``, ``sample_rate``, ``duration_s`` = samples / rate,
-``factor``, ``intended_t``/``intended_hz`` at the file's own time base, at 100 Hz) and
-what was measured on each written file: ``check`` (pyin pitch against the intended
+``factor``, ``intended_t``/``intended_hz`` at the file's own time base, at 100 Hz),
+its ``sha256`` and what was measured on it: ``check`` (pyin pitch against the intended
 track, :func:`pipeline.audio.check.pitch_check`) for pitch (and audification) files,
 ``spectral_centroid_hz`` and ``rhythm`` (envelope modulation) for physical files.
-``audio.json`` is deleted first and written last, the completion mark.
+The files are made and measured under ``.tmp-`` names and swapped in only when all are;
+``audio.json``, the completion mark that vouches for them by digest, is written last, so a
+render that fails keeps the last good one.
 
 Settings (scene ``audio:`` mapping, all optional): ``kinds``, ``sample_rate``,
 ``format`` (``pcm24`` | ``float``), ``transpose``, ``speed``, ``loss_factor``, ``modes``
 (number of plate modes, default 12), ``loudness`` (``amplitude`` | ``constant``),
-``settle_s``.
+``settle_s`` (default: 1 s, at most a quarter of the run).
 """
+import os
 import time
 from pathlib import Path
 
@@ -27,13 +30,13 @@ import numpy as np
 from ..audio import check as audio_check
 from ..audio.renders import (HARMONICS, PITCH_TARGET_HZ, default_transpose, forced_track, held, intended_grid,
                              physical_measures, plate_modes, render_audification, render_physical, render_pitch)
-from ..audio.settings import KINDS, audio_settings
+from ..audio.settings import KINDS, audio_settings, settled
 from ..audio.wav import FADE_S, PEAK_DBFS, finish, write_wav
 from ..io import write_json
 from ..scene import SceneError
 from .analyze import current_scene, load_run
 from .common import (
-    AUDIO, AUDIO_DIR, SUMMARY, TRACKS, analysis_digest, package_version, prepare_output_dir, read_outputs,
+    AUDIO, AUDIO_DIR, analysis_digest, file_digest, package_version, prepare_output_dir, read_analysis,
     render_digest,
 )
 
@@ -47,7 +50,7 @@ MIN_DURATION_S = 0.1
 
 
 def _load_analysis(run_dir, record, scene):
-    summary, tracks = read_outputs(run_dir, SUMMARY, TRACKS, command=f"euler-disk analyze {run_dir}")
+    summary, tracks = read_analysis(run_dir, record)
     if summary.get("input_digest") != analysis_digest(scene, record):
         raise SceneError(str(run_dir), "analysis.json is stale (made from another trajectory or other "
                          "analysis settings)", f"run 'euler-disk analyze {run_dir}' again")
@@ -126,76 +129,88 @@ def run_render(run_dir, *, scene=None, progress=None):
                          f"file (under {MIN_DURATION_S:g} s)",
                          f"give a speed of at most {sim_duration / MIN_DURATION_S:.3g}")
 
-    # audio.json is the completion mark: remove it before anything else changes.
-    (out_dir / AUDIO).unlink(missing_ok=True)
-    prepare_output_dir(out_dir / AUDIO_DIR)
-    for kind in KINDS:
-        if kind not in plans:
-            (out_dir / FILENAMES[kind]).unlink(missing_ok=True)
+    if plans:
+        settings = settled(settings, sim_duration)
 
+    prepare_output_dir(out_dir / AUDIO_DIR)
     kept = sum(m["hz"] < 0.45 * sr for m in modes)
     total = sum({"physical": kept + 2, "pitch": 2, "audification": 2}[k] for k in plans)
     steps = _Steps(total, progress)
-    entries = []
-    for kind in plans:
-        path = out_dir / FILENAMES[kind]
-        entry = {"path": FILENAMES[kind], "kind": kind}
-        if kind == "physical":
-            y, extra = render_physical(signals, fs, settings, modes,
-                                       progress=lambda k, n: steps.step())
-            entry.update(factor=1.0, time_base="simulated time (real time)",
-                         mapping="none (factor 1): free-plate modes driven by Fz - mean(Fz), real time; the "
-                                 "forced frequency sets the rhythm, the modes the pitch and timbre",
-                         modes_hz=[m["hz"] for m in modes if m["hz"] < 0.45 * sr], **extra)
-            if forced is not None:
-                grid = intended_grid(y.size / sr, forced[0])
-                entry.update(intended_t=grid, intended_hz=held(*forced)(grid),
-                             intended_meaning="rhythm: the forced frequency (no pitch mapping); "
-                                              "the pitch is the plate's modes")
-        elif kind == "pitch":
-            y, grid, hz = render_pitch(forced, tracks, sim_duration, settings, factor)
-            entry.update(factor=factor, time_base="simulated time (no time stretch)",
-                         mapping=f"transposition x{factor:g}: fundamental = {factor:g} x f_forced(t), "
-                                 f"{np.log2(factor):.3g} octaves up, real time",
-                         factor_rule=("audio.transpose" if settings.transpose else
-                                      f"default: smallest power of two putting the median forced frequency "
-                                      f"at or above {PITCH_TARGET_HZ:g} Hz"),
-                         harmonics=HARMONICS, loudness=settings.loudness,
-                         intended_t=grid, intended_hz=hz, intended_meaning="fundamental = factor x f_forced")
-        else:
-            y, cut = render_audification(signals, fs, forced, settings)
-            entry.update(factor=settings.speed, time_base=f"simulated time / {settings.speed:g}",
-                         mapping=f"speed x{settings.speed:g}: w1 minus its sag played {settings.speed:g} times "
-                                 f"faster (every frequency x{settings.speed:g}, duration / {settings.speed:g})",
-                         sag_highpass_hz=cut)
-            if forced is not None:
-                grid = intended_grid(y.size / sr, forced[0], settings.speed)
-                entry.update(intended_t=grid, intended_hz=settings.speed * held(*forced)(grid * settings.speed),
-                             intended_meaning="forced component of w1 = speed x f_forced(speed x t)")
-        y = finish(y, sr)
-        entry.update(write_wav(path, y, sr, settings.format), peak_dbfs=PEAK_DBFS, fade_s=FADE_S)
-        steps.step()
-        if kind == "physical":
-            entry.update(physical_measures(y, sr, forced, settings.settle_s))
-        elif kind == "pitch":
-            entry["check"] = audio_check.pitch_check(path, entry["intended_t"], entry["intended_hz"])
-            entry["check_tracker"] = audio_check.track_check(path, entry["intended_t"], entry["intended_hz"])
-        elif "intended_hz" in entry:
-            entry["check"] = audio_check.track_check(path, entry["intended_t"], entry["intended_hz"])
-        steps.step()
-        entries.append(entry)
-
-    result = {
-        "scene": scene_obj.name, "input_digest": render_digest(scene_obj, summary), "version": package_version(),
-        "settings": settings.to_dict(),
-        "files": entries, "skipped": skipped,
-        "plate": {**plate_info, "loss_factor": settings.loss_factor,
-                  "decay_rate_rule": "sigma = loss_factor x omega / 2",
-                  "drive": "point force at the rim (r = R), velocity observed there", "modes": modes},
-        "render_s": time.perf_counter() - started,
-        "units": {"sample_rate": "Hz", "duration_s": "s", "intended_t": "s", "intended_hz": "Hz",
-                  "spectral_centroid_hz": "Hz", "hz": "Hz", "plate_hz": "Hz", "weight_per_kg": "1/kg",
-                  "peak_velocity_m_s": "m/s (peak drive-point velocity, before normalisation to -1 dBFS)"},
-    }
-    write_json(out_dir / AUDIO, result)
+    staged = {kind: out_dir / AUDIO_DIR / f".tmp-render-{kind}.wav" for kind in plans}
+    try:
+        entries = [_render_file(kind, staged[kind], signals, fs, tracks, forced, modes, settings, factor,
+                                sim_duration, steps) for kind in plans]
+        result = {
+            "scene": scene_obj.name, "input_digest": render_digest(scene_obj, summary),
+            "version": package_version(), "settings": settings.to_dict(), "files": entries, "skipped": skipped,
+            "plate": {**plate_info, "loss_factor": settings.loss_factor,
+                      "decay_rate_rule": "sigma = loss_factor x omega / 2",
+                      "drive": "point force at the rim (r = R), velocity observed there", "modes": modes},
+            "render_s": time.perf_counter() - started,
+            "units": {"sample_rate": "Hz", "duration_s": "s", "intended_t": "s", "intended_hz": "Hz",
+                      "spectral_centroid_hz": "Hz", "hz": "Hz", "plate_hz": "Hz", "weight_per_kg": "1/kg",
+                      "peak_velocity_m_s": "m/s (peak drive-point velocity, before normalisation to -1 dBFS)"},
+        }
+        # Every file is made and measured: swap them in, then the mark that vouches for them. A
+        # failure before leaves the last good render whole; one in between, WAVs its mark refuses.
+        for kind, path in staged.items():
+            os.replace(path, out_dir / FILENAMES[kind])
+        for kind in KINDS:
+            if kind not in plans:
+                (out_dir / FILENAMES[kind]).unlink(missing_ok=True)
+        write_json(out_dir / AUDIO, result)
+    finally:
+        for path in staged.values():
+            path.unlink(missing_ok=True)
     return result
+
+
+def _render_file(kind, path, signals, fs, tracks, forced, modes, settings, factor, sim_duration, steps):
+    """Write the ``kind`` file of the render to ``path`` and measure it; its ``audio.json`` entry."""
+    sr = settings.sample_rate
+    entry = {"path": FILENAMES[kind], "kind": kind}
+    if kind == "physical":
+        y, extra = render_physical(signals, fs, settings, modes,
+                                   progress=lambda k, n: steps.step())
+        entry.update(factor=1.0, time_base="simulated time (real time)",
+                     mapping="none (factor 1): free-plate modes driven by Fz - mean(Fz), real time; the "
+                             "forced frequency sets the rhythm, the modes the pitch and timbre",
+                     modes_hz=[m["hz"] for m in modes if m["hz"] < 0.45 * sr], **extra)
+        if forced is not None:
+            grid = intended_grid(y.size / sr, forced[0])
+            entry.update(intended_t=grid, intended_hz=held(*forced)(grid),
+                         intended_meaning="rhythm: the forced frequency (no pitch mapping); "
+                                          "the pitch is the plate's modes")
+    elif kind == "pitch":
+        y, grid, hz = render_pitch(forced, tracks, sim_duration, settings, factor)
+        entry.update(factor=factor, time_base="simulated time (no time stretch)",
+                     mapping=f"transposition x{factor:g}: fundamental = {factor:g} x f_forced(t), "
+                             f"{np.log2(factor):.3g} octaves up, real time",
+                     factor_rule=("audio.transpose" if settings.transpose else
+                                  f"default: smallest power of two putting the median forced frequency "
+                                  f"at or above {PITCH_TARGET_HZ:g} Hz"),
+                     harmonics=HARMONICS, loudness=settings.loudness,
+                     intended_t=grid, intended_hz=hz, intended_meaning="fundamental = factor x f_forced")
+    else:
+        y, cut = render_audification(signals, fs, forced, settings)
+        entry.update(factor=settings.speed, time_base=f"simulated time / {settings.speed:g}",
+                     mapping=f"speed x{settings.speed:g}: w1 minus its sag played {settings.speed:g} times "
+                             f"faster (every frequency x{settings.speed:g}, duration / {settings.speed:g})",
+                     sag_highpass_hz=cut)
+        if forced is not None:
+            grid = intended_grid(y.size / sr, forced[0], settings.speed)
+            entry.update(intended_t=grid, intended_hz=settings.speed * held(*forced)(grid * settings.speed),
+                         intended_meaning="forced component of w1 = speed x f_forced(speed x t)")
+    y = finish(y, sr)
+    entry.update(write_wav(path, y, sr, settings.format), peak_dbfs=PEAK_DBFS, fade_s=FADE_S)
+    steps.step()
+    if kind == "physical":
+        entry.update(physical_measures(y, sr, forced, settings.settle_s))
+    elif kind == "pitch":
+        entry["check"] = audio_check.pitch_check(path, entry["intended_t"], entry["intended_hz"])
+        entry["check_tracker"] = audio_check.track_check(path, entry["intended_t"], entry["intended_hz"])
+    elif "intended_hz" in entry:
+        entry["check"] = audio_check.track_check(path, entry["intended_t"], entry["intended_hz"])
+    steps.step()
+    entry["sha256"] = file_digest(path)
+    return entry

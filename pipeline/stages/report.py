@@ -13,9 +13,8 @@ from ..analysis.natural import instantaneous_frequency, stick_mask
 from ..io import read_json, write_png
 from ..physics.kinematics import contact_path
 from ..report import figures
-from ..scene import SceneError
 from .analyze import load_run
-from .common import RUN, SUMMARY, TRACKS, TRAJECTORY, prepare_output_dir, read_audio_record, read_outputs
+from .common import RUN, SUMMARY, TRACKS, prepare_output_dir, read_analysis, read_audio_record
 
 
 #: Samples a spectrogram needs (shorter runs get the time series only).
@@ -170,11 +169,7 @@ def run_report(run_dir, out_dir):
     s, record = load_run(run_dir)
     tracks = summary = None
     if (Path(run_dir) / TRACKS).exists():
-        summary, tracks = read_outputs(run_dir, SUMMARY, TRACKS, command=f"euler-disk analyze {run_dir}")
-        made_from, current = summary.get("trajectory_digest"), (record.get("files") or {}).get(TRAJECTORY)
-        if made_from and current and made_from != current:
-            raise SceneError(str(Path(run_dir) / SUMMARY), "was made from another trajectory than the one in "
-                             "the run folder", f"run 'euler-disk analyze {run_dir}' again")
+        summary, tracks = read_analysis(run_dir, record)
     out_dir = prepare_output_dir(out_dir)
     written = []
     for name, _ in planned_figures(run_dir):
