@@ -5,13 +5,17 @@ fsync'ed, then renamed over the final name (``os.replace`` is atomic on POSIX).
 An interrupted run (SIGINT, SIGKILL) leaves at most a ``.tmp-*`` file that no stage
 and no DVC output path matches. Only a regular file (or a symbolic link, which the rename
 replaces without writing through it) is ever replaced: a directory, device, FIFO or socket at
-the target is refused with :class:`OutputError`.
+the target is refused with :class:`OutputError`. A stage holds its output folder
+(:func:`folder_lock`) while it reads and writes it, so two processes never interleave their
+files in one folder.
 """
 import contextlib
+import fcntl
 import json
 import os
 import stat
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -72,6 +76,66 @@ def atomic_path(path):
             raise OutputError(f"{path}: cannot be written ({exc.strerror or exc}); the previous file is kept; "
                               "free space or choose another output folder") from None
         raise
+
+
+#: The lock file a writer holds in its folder (a ``.tmp-`` name: no output, no DVC path, and
+#: removed on release, so a folder that a later stage reads as a whole does not change).
+LOCK_NAME = ".tmp-lock"
+
+_held = threading.local()
+
+
+@contextlib.contextmanager
+def folder_lock(folder):
+    """Hold ``folder`` for this thread's writes; refuse it while another process holds it.
+
+    An exclusive ``flock`` on ``folder/.tmp-lock`` (the holder's pid inside), released by the
+    kernel when the holder dies, however. Re-entrant within a thread (a command that runs a
+    stage holds its folder through it). A folder that does not exist yet is not locked: the
+    stage that creates it takes the lock once it has.
+
+    Raises
+    ------
+    OutputError
+        When another process holds the folder: one line naming it, its pid and the fix.
+    """
+    key = os.path.realpath(folder)
+    held = getattr(_held, "folders", None)
+    if held is None:
+        held = _held.folders = set()
+    if key in held or not os.path.isdir(key):
+        yield
+        return
+    path = os.path.join(key, LOCK_NAME)
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise OutputError(f"{folder}: cannot be locked for writing ({exc.strerror or exc}); choose a folder "
+                              "you can write to") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 32).decode(errors="replace").strip()
+            os.close(fd)
+            raise OutputError(f"{folder}: another euler-disk process (pid {holder or '?'}) is writing this folder; "
+                              "wait for it to finish, or write elsewhere (-o)") from None
+        try:
+            if os.stat(path).st_ino == os.fstat(fd).st_ino:
+                break
+        except FileNotFoundError:
+            pass
+        os.close(fd)  # the previous holder removed the file as we locked it: lock the new one
+    os.ftruncate(fd, 0)
+    os.write(fd, str(os.getpid()).encode())
+    held.add(key)
+    try:
+        yield
+    finally:
+        held.discard(key)
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(path)  # while still held: a waiter that opened it sees it is gone and retries
+        os.close(fd)
 
 
 def read_json(path):

@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from pipeline.cli import main
+from pipeline.io import LOCK_NAME
 
 from conftest import DELETE, with_changes
 
@@ -209,5 +210,8 @@ def test_interrupted_run_leaves_the_previous_outputs_whole(workdir, sig):
         assert time.perf_counter() - tick < 1.5
         assert ("interrupted" if sig == signal.SIGINT else "terminated") in proc.stderr.read()
     out = workdir / "out"
-    assert sorted(p.name for p in out.iterdir()) == ["run.json", "trajectory.npz"]
+    left = sorted(p.name for p in out.iterdir())
+    if sig == signal.SIGKILL:  # no handler runs: the folder's lock file stays (its lock went with the process)
+        left.remove(LOCK_NAME)
+    assert left == ["run.json", "trajectory.npz"]
     assert (out / "run.json").read_text() == "previous"

@@ -4,7 +4,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.measure import ANALYSES, measure
-from ..io import write_csv, write_json, write_npz
+from ..io import folder_lock, write_csv, write_json, write_npz
 from ..scene import SceneError, scene_from_dict
 from .common import (
     PLOT, RUN, SUMMARY, TRACKS, TRAJECTORY, analysis_digest, prepare_output_dir, read_outputs, stage_params, vouch,
@@ -69,18 +69,19 @@ def run_analyze(run_dir, *, scene=None, out_dir=None):
     dict
         The summary written to ``analysis.json``.
     """
-    signals, record = load_run(run_dir)
-    scene = current_scene(record, scene, run_dir=run_dir)
-    analyses = requested_analyses(scene)
-    out_dir = prepare_output_dir(out_dir or run_dir)
-    result = measure(signals, scene, record["fs_hz"], analyses=analyses)
-    summary = {"scene": scene.name, "input_digest": analysis_digest(scene, record), "stop_reason": record["stop_reason"],
-               "t_stop_s": record["t_stop_s"], "trajectory_digest": (record.get("files") or {}).get(TRAJECTORY),
-               **result.summary}
-    # analysis.json, the completion mark, is written last and vouches for analysis.npz by its digest
-    write_npz(out_dir / TRACKS, result.tracks)
-    write_csv(out_dir / PLOT, {name: result.tracks[name] for name in PLOT_COLUMNS if name in result.tracks}
-              or {"t": np.zeros(0)})
-    summary = vouch(summary, out_dir, TRACKS)
-    write_json(out_dir / SUMMARY, summary)
+    with folder_lock(out_dir or run_dir):
+        signals, record = load_run(run_dir)
+        scene = current_scene(record, scene, run_dir=run_dir)
+        analyses = requested_analyses(scene)
+        out_dir = prepare_output_dir(out_dir or run_dir)
+        result = measure(signals, scene, record["fs_hz"], analyses=analyses)
+        summary = {"scene": scene.name, "input_digest": analysis_digest(scene, record), "stop_reason": record["stop_reason"],
+                   "t_stop_s": record["t_stop_s"], "trajectory_digest": (record.get("files") or {}).get(TRAJECTORY),
+                   **result.summary}
+        # analysis.json, the completion mark, is written last and vouches for analysis.npz by its digest
+        write_npz(out_dir / TRACKS, result.tracks)
+        write_csv(out_dir / PLOT, {name: result.tracks[name] for name in PLOT_COLUMNS if name in result.tracks}
+                  or {"t": np.zeros(0)})
+        summary = vouch(summary, out_dir, TRACKS)
+        write_json(out_dir / SUMMARY, summary)
     return summary

@@ -182,6 +182,8 @@ def read_outputs(run_dir, mark, arrays, *, command):
                              "written by another run)", f"run '{command}' again")
         with np.load(run_dir / arrays) as npz:
             data = {name: npz[name] for name in npz.files}
+    except SceneError:
+        raise
     except (OSError, ValueError) as exc:
         raise SceneError(str(run_dir), f"no complete {mark} and {arrays} ({exc.__class__.__name__}: "
                          f"{getattr(exc, 'strerror', None) or exc})", f"run '{command}' first") from None

@@ -4,7 +4,7 @@ comparisons of every pair of scenes that differ only in E, rho, nu."""
 import os
 from pathlib import Path
 
-from ..io import atomic_path, read_npz, write_json
+from ..io import atomic_path, folder_lock, read_npz, write_json
 from ..analysis.material import material_pairs
 from ..report import html
 from ..report.claims import paper_claims
@@ -37,33 +37,34 @@ def run_index(scenes, *, data_dir="data", reports_dir="reports"):
     """
     data_dir, reports_dir = Path(data_dir), Path(reports_dir)
     prepare_output_dir(reports_dir)
-    sections = []
-    for name in scenes:
-        run_dir = data_dir / name
-        run = read_run_record(run_dir)
-        if run is None:
-            continue
-        summary, tracks = read_analysis(run_dir, run) if (run_dir / SUMMARY).exists() else (None, None)
-        sections.append({
-            "name": name,
-            "run": run,
-            "analysis": summary,
-            "tracks": tracks,
-            "audio": read_audio_record(run_dir),
-            "figures": [(f"{name}/{file}", caption) for file, caption in planned_figures(run_dir)],
-            "audio_href": Path(os.path.relpath(run_dir, reports_dir)).as_posix(),
-        })
-    prepare_output_dir(reports_dir / "compare")  # a DVC output even when no pair qualifies
-    named = [(s["name"], s["run"]["scene"]) for s in sections if s["analysis"] is not None]
-    comparisons = [run_compare(data_dir / a, data_dir / b, reports_dir / "compare" / f"{b}_vs_{a}.json")
-                   for a, b in material_pairs(named, material=MATERIAL)]
-    runs = {s["name"]: {"run": s["run"], "analysis": s["analysis"],
-                        "trajectory": read_npz(data_dir / s["name"] / TRAJECTORY), "tracks": s["tracks"]}
-            for s in sections}
-    claims = paper_claims(runs, comparisons=comparisons)
-    write_json(reports_dir / "claims.json", claims)
-    page = reports_dir / "index.html"
-    with atomic_path(page) as tmp:
-        tmp.write_text(html.index_page(sections, comparisons, claims=claims))
+    with folder_lock(reports_dir):
+        sections = []
+        for name in scenes:
+            run_dir = data_dir / name
+            run = read_run_record(run_dir)
+            if run is None:
+                continue
+            summary, tracks = read_analysis(run_dir, run) if (run_dir / SUMMARY).exists() else (None, None)
+            sections.append({
+                "name": name,
+                "run": run,
+                "analysis": summary,
+                "tracks": tracks,
+                "audio": read_audio_record(run_dir),
+                "figures": [(f"{name}/{file}", caption) for file, caption in planned_figures(run_dir)],
+                "audio_href": Path(os.path.relpath(run_dir, reports_dir)).as_posix(),
+            })
+        prepare_output_dir(reports_dir / "compare")  # a DVC output even when no pair qualifies
+        named = [(s["name"], s["run"]["scene"]) for s in sections if s["analysis"] is not None]
+        comparisons = [run_compare(data_dir / a, data_dir / b, reports_dir / "compare" / f"{b}_vs_{a}.json")
+                       for a, b in material_pairs(named, material=MATERIAL)]
+        runs = {s["name"]: {"run": s["run"], "analysis": s["analysis"],
+                            "trajectory": read_npz(data_dir / s["name"] / TRAJECTORY), "tracks": s["tracks"]}
+                for s in sections}
+        claims = paper_claims(runs, comparisons=comparisons)
+        write_json(reports_dir / "claims.json", claims)
+        page = reports_dir / "index.html"
+        with atomic_path(page) as tmp:
+            tmp.write_text(html.index_page(sections, comparisons, claims=claims))
     return page, comparisons
 

@@ -32,7 +32,7 @@ from ..audio.renders import (HARMONICS, PITCH_TARGET_HZ, default_transpose, forc
                              physical_measures, plate_modes, render_audification, render_physical, render_pitch)
 from ..audio.settings import KINDS, audio_settings, settled
 from ..audio.wav import FADE_S, PEAK_DBFS, finish, write_wav
-from ..io import write_json
+from ..io import folder_lock, write_json
 from ..scene import SceneError
 from .analyze import current_scene, load_run
 from .common import (
@@ -86,8 +86,12 @@ def run_render(run_dir, *, scene=None, progress=None):
     dict
         The content of ``audio.json``.
     """
+    with folder_lock(run_dir):  # no other stage writes the folder while this one reads and writes it
+        return _render(Path(run_dir), scene, progress)
+
+
+def _render(run_dir, scene, progress):
     started = time.perf_counter()
-    run_dir = Path(run_dir)
     signals, record = load_run(run_dir)
     scene_obj = current_scene(record, scene, run_dir=run_dir)
     scene = scene_obj.to_dict()

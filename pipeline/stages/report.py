@@ -10,7 +10,7 @@ import numpy as np
 
 from ..analysis.frequencies import rigid_nutation_ratio
 from ..analysis.natural import instantaneous_frequency, stick_mask
-from ..io import read_json, write_png
+from ..io import folder_lock, read_json, write_png
 from ..physics.kinematics import contact_path
 from ..report import figures
 from .analyze import load_run
@@ -172,7 +172,8 @@ def run_report(run_dir, out_dir):
         summary, tracks = read_analysis(run_dir, record)
     out_dir = prepare_output_dir(out_dir)
     written = []
-    for name, _ in planned_figures(run_dir):
-        write_png(_draw(name, s, record, tracks, summary, run_dir), out_dir / name, dpi=90)
-        written.append(name)
+    with folder_lock(out_dir):
+        for name, _ in planned_figures(run_dir):
+            write_png(_draw(name, s, record, tracks, summary, run_dir), out_dir / name, dpi=90)
+            written.append(name)
     return written

@@ -1,5 +1,5 @@
 """The simulate stage: scene -> ``trajectory.npz`` + ``run.json``."""
-from ..io import write_json, write_npz
+from ..io import folder_lock, write_json, write_npz
 from ..simulation import SIGNALS, check_working_memory, simulate
 from .common import RUN, TRAJECTORY, package_version, prepare_output_dir, simulation_digest, vouch
 
@@ -26,25 +26,26 @@ def run_simulate(scene, out_dir, *, fs=None, progress=None):
     """
     check_working_memory(scene, fs)  # before the folder is made: a refused run leaves nothing
     out_dir = prepare_output_dir(out_dir)
-    traj = simulate(scene, fs=fs, progress=progress)
-    record = {
-        "scene": scene.to_dict(),
-        "input_digest": simulation_digest(scene, fs),
-        "fs_hz": traj.fs,
-        "n_samples": int(traj.signals["t"].size),
-        "stop_reason": traj.stop_reason,
-        "t_stop_s": traj.t_stop,
-        "solver": traj.stats,
-        "checks": traj.checks,
-        "units": {"t": "s", "x1": "m", "y1": "m", "z1": "m", "phi": "rad", "theta": "rad", "psi": "rad",
-                  "w1": "m", "phidot": "rad/s", "thetadot": "rad/s", "psidot": "rad/s", "w1dot": "m/s",
-                  "Fx": "N", "Fy": "N", "Fz": "N", "energy": "J", "dissipated": "J"},
-        "version": package_version(),
-    }
-    # run.json, the completion mark, is written last and vouches for the trajectory by its digest:
-    # a run that fails or is killed in between leaves the previous pair, or a trajectory the
-    # previous mark does not vouch for (which the next stage refuses), never a new mark.
-    write_npz(out_dir / TRAJECTORY, {name: traj.signals[name] for name in SIGNALS})
-    record = vouch(record, out_dir, TRAJECTORY)
-    write_json(out_dir / RUN, record)
+    with folder_lock(out_dir):  # no other run writes the folder until this one's pair is whole
+        traj = simulate(scene, fs=fs, progress=progress)
+        record = {
+            "scene": scene.to_dict(),
+            "input_digest": simulation_digest(scene, fs),
+            "fs_hz": traj.fs,
+            "n_samples": int(traj.signals["t"].size),
+            "stop_reason": traj.stop_reason,
+            "t_stop_s": traj.t_stop,
+            "solver": traj.stats,
+            "checks": traj.checks,
+            "units": {"t": "s", "x1": "m", "y1": "m", "z1": "m", "phi": "rad", "theta": "rad", "psi": "rad",
+                      "w1": "m", "phidot": "rad/s", "thetadot": "rad/s", "psidot": "rad/s", "w1dot": "m/s",
+                      "Fx": "N", "Fy": "N", "Fz": "N", "energy": "J", "dissipated": "J"},
+            "version": package_version(),
+        }
+        # run.json, the completion mark, is written last and vouches for the trajectory by its digest:
+        # a run that fails or is killed in between leaves the previous pair, or a trajectory the
+        # previous mark does not vouch for (which the next stage refuses), never a new mark.
+        write_npz(out_dir / TRAJECTORY, {name: traj.signals[name] for name in SIGNALS})
+        record = vouch(record, out_dir, TRAJECTORY)
+        write_json(out_dir / RUN, record)
     return record

@@ -34,7 +34,8 @@ def _scene(**changes):
 
 def cases():
     """``[(name, files, argv list, expected outcome)]``: ``files`` maps names to texts written first;
-    ``argv`` is a list of commands run in order (the case's outcome is the last one's)."""
+    ``argv`` is a list of commands run in order (the case's outcome is the last one's); a command
+    ``["edit", NAME, PATH]`` applies the edit :data:`EDITS` ``[NAME]`` to a file in between."""
     sim = ["simulate", "pseudosteady", "-o", "out", "-q", "--params", "params.yaml", "--set"]
     beyond = ["solver.rtol=1e-160", "solver.rtol=1e-150", "dissipation.d=[0,0,1e150]", "g=1e100",
               "initial.b=1e300", "friction.width=1e-100", "disk.rho=1e-300", "disk.c=1e-120",
@@ -69,20 +70,44 @@ def cases():
         ("one-sample run through every stage", params,
          [sim + ["t_end=1e-9"], ["analyze", "out"], ["render", "out", "-q"],
           ["report", "out", "--data", ".", "-o", "rep", "--params", "params.yaml", "--no-index"]], "ran"),
+        ("state start with phi = 1e300 rad (ends as constraint_residual)", params,
+         [sim + ["initial={kind: state, q: [0, 0, 0.14776010333066977, 1e300, 0.3, 0, 0], "
+                 "qdot: [0.2748436740445789, 0.39067621722007473, 0, 1, 0, 0, 0]}"]], "ran"),
+        ("render with audio.settle_s 1e300", params,
+         [sim + ["audio.settle_s=1e300"], ["analyze", "out"], ["render", "out", "-q"]], "refused"),
+        ("analyze a truncated trajectory", params,
+         [sim + ["t_end=0.2"], ["edit", "truncate", "out/trajectory.npz"], ["analyze", "out"]], "refused"),
+        ("report an analysis of another trajectory", params,
+         [sim + ["t_end=0.2"], ["analyze", "out"], sim + ["disk.E=96.5e9"],
+          ["report", "out", "--data", ".", "-o", "rep", "--params", "params.yaml", "--no-index"]], "refused"),
+        ("report an edited WAV", params,
+         [sim + ["t_end=0.2"], ["analyze", "out"], ["render", "out", "-q"], ["edit", "halve", "out/audio/physical.wav"],
+          ["report", "out", "--data", ".", "-o", "rep", "--params", "params.yaml", "--no-index"]], "refused"),
         ("audio.json naming /etc/hostname", params,
          [sim + ["t_end=0.2"], ["analyze", "out"], ["render", "out", "-q"],
-          ["python-edit", "out/audio.json"],
+          ["edit", "escape", "out/audio.json"],
           ["report", "out", "--data", ".", "-o", "rep", "--params", "params.yaml", "--no-index"]], "refused"),
     ]
     return out
 
 
-def _edit_audio_record(path):
-    """Point the first file entry of an ``audio.json`` outside the run (the hostile edit)."""
+def _escape(path):
+    """Point the first file entry of an ``audio.json`` outside the run."""
     import json
-    record = json.loads(Path(path).read_text())
+    record = json.loads(path.read_text())
     record["files"][0]["path"] = "../../../etc/hostname"
-    Path(path).write_text(json.dumps(record))
+    path.write_text(json.dumps(record))
+
+
+def _halve(path):
+    """Halve the samples of a WAV file (an edit by hand)."""
+    import soundfile
+    y, rate = soundfile.read(str(path))
+    soundfile.write(str(path), 0.5 * y, rate, subtype="PCM_24")
+
+
+#: The hostile edits a case may make between its commands (``["edit", NAME, PATH]``).
+EDITS = {"escape": _escape, "halve": _halve, "truncate": lambda path: path.write_bytes(b"")}
 
 
 def _outcome(code, stderr, seconds):
@@ -105,8 +130,8 @@ def run_case(name, files, commands, expected, *, timeout=CASE_TIMEOUT_S):
             (folder / rel).write_text(text)
         code, stderr, seconds = 0, "", 0.0
         for argv in commands:
-            if argv[0] == "python-edit":
-                _edit_audio_record(folder / argv[1])
+            if argv[0] == "edit":
+                EDITS[argv[1]](folder / argv[2])
                 continue
             tick = time.perf_counter()
             try:
