@@ -341,10 +341,12 @@ def build_parser():
     only.add_argument("--no-index", action="store_true", help="only draw the scenes' figures")
     rep.set_defaults(func=cmd_report)
 
-    ben = sub.add_parser("bench", help="work-precision benchmark against scipy's solve_ivp on the same RHS",
-                         description="Tolerance sweeps of the project's integrator and of scipy's solve_ivp "
-                                     "(RK45, DOP853, Radau, LSODA) on the same compiled right-hand side, against "
-                                     "a tight reference; writes OUT/work_precision.json and .png (tens of minutes; --quick about one).")
+    ben = sub.add_parser("bench", help="work-precision benchmark against scipy and compiled peers on the same RHS",
+                         description="Tolerance sweeps of the project's integrator, of scipy's solve_ivp "
+                                     "(RK45, DOP853, Radau, LSODA) and, where numbalsoda is installed (the bench "
+                                     "extra), of its compiled LSODA and DOP853, on the same compiled right-hand "
+                                     "side, against a tight reference; writes OUT/work_precision.json and .png "
+                                     "(about 40 minutes; --quick about one).")
     _study_options(ben, "reports/bench")
     ben.add_argument("--repeats", type=whole_number(1), default=5, metavar="N", help="timed runs per point (default 5)")
     ben.set_defaults(func=cmd_bench)

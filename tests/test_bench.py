@@ -37,13 +37,13 @@ def test_errors_fall_as_the_tolerance_tightens(quick_bench):
         assert errors[-1] < 1e-6
 
 
-def test_ours_is_timed_again_between_the_scipy_sweeps(quick_bench):
-    """Ours' runs span the scipy sweeps: one more run per point after each scipy method."""
+def test_ours_is_timed_again_between_the_peers_sweeps(quick_bench):
+    """Ours' runs span the peers' sweeps: one more run per point after each peer method."""
     result, _, _ = quick_bench
     rows = result["scenes"]["tiny"]["methods"]["ours"]["rows"]
     planned = [bench.Point(r, None, None, project=True).planned_runs(1) for r in rows]
     for row, n in zip(rows, planned):
-        assert row["runs"] == len(row["seconds_all"]) == n + len(bench.SCIPY_METHODS)
+        assert row["runs"] == len(row["seconds_all"]) == n + len(bench.PEER_METHODS)
         assert row["seconds"] == statistics.median(row["seconds_all"])
 
 
@@ -72,7 +72,8 @@ def test_json_schema_is_complete(quick_bench):
     assert on_disk["compile_s"]["this_process_s"] >= 0.0
 
     rec = on_disk["scenes"]["tiny"]
-    assert set(rec["methods"]) == {"ours", "ours_dop853", "RK45", "DOP853", "Radau", "LSODA"}
+    assert set(rec["methods"]) == {"ours", "ours_dop853", "RK45", "DOP853", "Radau", "LSODA", "numbalsoda_LSODA",
+                                   "numbalsoda_DOP853"}
     for name, method in rec["methods"].items():
         assert method["rows"], name
         for row in method["rows"]:
@@ -81,8 +82,10 @@ def test_json_schema_is_complete(quick_bench):
             assert row["error"] == max(row["errors"].values())
             assert row["seconds"] > 0 and row["rhs_evals"] > 0
     assert set(rec["speedup_vs_scipy"]) == set(rec["speedup_vs_dop853_only"]) == TARGET_KEYS
-    for value in rec["speedup_vs_scipy"].values():
+    assert set(rec["speedup_vs_compiled"]) == set(rec["speedup_vs_compiled_detail"]) == TARGET_KEYS
+    for value in (*rec["speedup_vs_scipy"].values(), *rec["speedup_vs_compiled"].values()):
         assert value is None or (math.isfinite(value) and value > 0)
+    assert rec["speedup_vs_compiled_detail"]["1e-6"]["fastest_compiled"] in bench.COMPILED_METHODS
 
     ref = rec["reference"]
     assert ref["rtol"] == bench.REF_RTOL
@@ -144,7 +147,7 @@ def test_scipy_follows_the_exact_friction_law_segment_by_segment():
     assert watched == [0, 2, 3]  # theta_min and the switches of d1, d2 (d3 = 0 cannot switch)
     # rtol 1e-12: down to ~3e-11 either code can resolve one of the shortest sticks otherwise
     # (Fz off by ~1e-3 against rtol 1e-13, with the same number of switches)
-    theirs = bench.first_run_scipy(scene, "DOP853", 1e-12)
+    theirs = bench.first_run_peer(scene, "DOP853", 1e-12)
     ours = bench.first_run_ours(scene, 1e-12)
     assert theirs.row["stop_reason"] == "t_end" and theirs.row["rhs_evals"] > 0
     # the unbent start rings the bending mode and theta' sticks and slips ~16 times in 0.5 s;
@@ -164,7 +167,35 @@ def test_a_scipy_run_past_its_wall_cap_is_stopped_and_scored_invalid():
     assert sol.stop_reason == "failed: over the wall cap" and sol.stats["rhs_calls"] >= steppers.CLOCK_EVERY
     assert sol.y.shape[1] == physics.parameters.N_STATE and sol.t_stop < scene.t_end
     assert stepper.deadline == math.inf  # the next run is not cut short
-    pt = bench.first_run_scipy(scene, "RK45", 1e-6, wall_cap=0.2)
+    pt = bench.first_run_peer(scene, "RK45", 1e-6, wall_cap=0.2)
     assert pt.row["stop_reason"] == "failed: over the wall cap"
     ref = bench.first_run_ours(scene, 1e-10).signals
     assert not bench.score(pt.row, pt.signals, ref)["valid"]
+
+
+def test_the_compiled_peers_solve_the_same_problem(quick_bench):
+    """numbalsoda on the same RHS and per-component tolerances: its errors fall to those of the
+    other methods, and it takes the same stop as ours."""
+    result, _, _ = quick_bench
+    methods = result["scenes"]["tiny"]["methods"]
+    for name in bench.COMPILED_METHODS:
+        rows = methods[name]["rows"]
+        assert methods[name]["kind"].startswith("numbalsoda") and all(r["valid"] for r in rows)
+        assert rows[0]["error"] > rows[-1]["error"] and rows[-1]["error"] < 1e-6, (name, rows)
+    scene = make_scene(t_end=3.0, initial={"kind": "pseudosteady", "theta_deg": 1.5})
+    ours = simulation.simulate(scene)
+    problem = simulation.disk_problem(scene)
+    theirs = simulation.trajectory(problem, driver.run(problem, steppers.NumbalsodaStepper("lsoda")))
+    assert ours.stop_reason == theirs.stop_reason == "theta_min"
+    assert theirs.signals["t"].size == ours.signals["t"].size and theirs.t_stop < ours.t_stop < theirs.t_stop + 1 / ours.fs
+    errors, _ = bench.signal_errors(theirs.signals, ours.signals)
+    assert max(errors.values()) < 1e-4
+
+
+def test_a_compiled_peer_says_what_it_cannot_run():
+    exact = make_scene(friction={"sign": "exact"})
+    assert "exact friction law" in bench.peer_unavailable(exact, "numbalsoda_LSODA")
+    assert bench.peer_unavailable(exact, "DOP853") is None and bench.peer_unavailable(make_scene(), "numbalsoda_DOP853") is None
+    problem = simulation.disk_problem(exact)
+    with pytest.raises(ValueError, match="numbalsoda locates no events"):
+        driver.run(problem, steppers.NumbalsodaStepper("lsoda"))

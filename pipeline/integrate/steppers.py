@@ -16,10 +16,14 @@ A stepper is driven by :func:`pipeline.integrate.driver.run` through five calls:
 
 :class:`CompiledStepper` is the project's compiled loop (:mod:`pipeline.integrate.rk`);
 :class:`ScipyStepper` is ``scipy.integrate.solve_ivp`` on the same compiled right-hand side,
-the benchmark's peer. Both see the same segments, because the driver, not the stepper,
-switches them.
+the benchmark's Python-callback peer; :class:`NumbalsodaStepper` is numbalsoda's LSODA or
+DOP853 (Fortran and C++) calling the same right-hand side as a C function, the compiled peer.
+All see the same segments, because the driver, not the stepper, switches them.
 """
+import contextlib
 import math
+import os
+import sys
 import time
 import warnings
 
@@ -225,3 +229,158 @@ class ScipyStepper:
         ``nfev``, ``njev`` and ``nlu`` summed over the segments, and ``warnings``."""
         return {"rhs_calls": self.rhs_calls, "event_calls": self.event_calls, **self.totals,
                 "warnings": self.n_warnings}
+
+
+#: numbalsoda's integrators: the Fortran LSODA (Petzold's stiff/non-stiff switching, as in
+#: scipy) and a C++ DOP853.
+NUMBALSODA_METHODS = ("lsoda", "dop853")
+#: Samples per call of a numbalsoda integrator: the stops are read off the samples between calls.
+NUMBALSODA_CHUNK_SAMPLES = 4096
+
+_c_rhs = {}
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """File descriptor 1 sent to /dev/null for the duration (compiled code writes there directly)."""
+    sys.stdout.flush()
+    saved, null = os.dup(1), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(null)
+
+
+def numbalsoda_rhs(rhs, n, n_p):
+    """``rhs(t, y, p, dydt)`` as a C function for numbalsoda, on scaled states, cached per ``rhs``.
+
+    numbalsoda takes one absolute tolerance; the function integrates z = y / scale (``data`` =
+    p, scale, a work vector of n and an RHS call counter), so the scalar atol = rtol in z is
+    the per-component atol = rtol x scale in y, the same error test as the other steppers.
+    """
+    key = (rhs, n, n_p)
+    if key not in _c_rhs:
+        import numba
+        from numbalsoda import lsoda_sig
+
+        @numba.cfunc(lsoda_sig, error_model="numpy")
+        def scaled(t, z_ptr, dz_ptr, data_ptr):
+            z, dz = numba.carray(z_ptr, (n,)), numba.carray(dz_ptr, (n,))
+            data = numba.carray(data_ptr, (n_p + 2 * n + 1,))
+            p, scale, y = data[:n_p], data[n_p:n_p + n], data[n_p + n:n_p + 2 * n]
+            for i in range(n):
+                y[i] = z[i] * scale[i]
+            rhs(t, y, p, dz)
+            for i in range(n):
+                dz[i] /= scale[i]
+            data[n_p + 2 * n] += 1.0
+
+        _c_rhs[key] = scaled
+    return _c_rhs[key]
+
+
+class NumbalsodaStepper:
+    """numbalsoda's ``lsoda`` or ``dop853`` on the system's compiled right-hand side, called as a
+    C function pointer (no Python per step).
+
+    numbalsoda locates no events: it integrates the samples in calls of
+    :data:`NUMBALSODA_CHUNK_SAMPLES`, and the run stops at the first sample past a stop event
+    (theta_min), read off the samples after each call; a system with switching events (the
+    exact friction law) is refused. ``atol`` is the problem's, per component, by scaling
+    (:func:`numbalsoda_rhs`).
+
+    Parameters
+    ----------
+    method : str
+        ``lsoda`` or ``dop853`` (:data:`NUMBALSODA_METHODS`).
+    max_steps : int, keyword-only
+        numbalsoda's ``mxstep`` (LSODA: steps between two samples; DOP853: steps per call).
+    wall_cap : float, keyword-only
+        Wall time, s, after which a run stops as ``failed: over the wall cap`` (read between calls).
+
+    Raises
+    ------
+    ImportError
+        When numbalsoda is not installed (``pip install -e ".[bench]"``; it builds with gfortran).
+    """
+
+    def __init__(self, method="lsoda", *, max_steps=100_000, wall_cap=math.inf):
+        import numbalsoda
+
+        if method not in NUMBALSODA_METHODS:
+            raise ValueError(f"method: {method!r} is not one of {NUMBALSODA_METHODS}")
+        self.method, self.max_steps, self.wall_cap = method, int(max_steps), float(wall_cap)
+        self.solve = getattr(numbalsoda, method)
+        self.rhs_calls, self.message, self.deadline = 0, None, math.inf
+
+    def _data(self, problem, p):
+        scale = problem.atol / problem.rtol
+        return np.concatenate([p, scale, np.zeros(problem.y0.size), [0.0]]), scale
+
+    def _stops(self, problem, p):
+        watched = problem.system.watched_events(p)
+        if any(index >= problem.system.n_stop_events for index, _ in watched):
+            raise ValueError("numbalsoda locates no events: a system with switching events (the exact friction "
+                             "law) cannot be run; use the smooth law")
+        return watched
+
+    def prepare(self, problem):
+        """Compile (or load) the C right-hand side and the integrator on two samples; the wall time, s."""
+        tick = time.perf_counter()
+        self.c_rhs = numbalsoda_rhs(problem.system.rhs, problem.y0.size, problem.p.size)
+        data, scale = self._data(problem, problem.p)
+        self.solve(self.c_rhs.address, problem.y0 / scale, np.array([0.0, problem.dt]), data=data,
+                   rtol=problem.rtol, atol=problem.rtol, mxstep=self.max_steps)
+        return time.perf_counter() - tick
+
+    def begin(self):
+        self.rhs_calls, self.message = 0, None
+        self.deadline = time.perf_counter() + self.wall_cap
+
+    def end(self):
+        self.deadline = math.inf
+
+    def advance(self, problem, t, y, h, p, k, samples):
+        data, scale = self._data(problem, p)
+        stops = self._stops(problem, p)
+        z = y / scale
+        while k < problem.n_samples:
+            if time.perf_counter() > self.deadline:
+                self.message = "over the wall cap"
+                return FAILED, t, h, k
+            stop = min(problem.n_samples, k + NUMBALSODA_CHUNK_SAMPLES)
+            t_eval = np.concatenate([[t], np.arange(k, stop) * problem.dt]) if t < k * problem.dt else \
+                np.arange(k, stop) * problem.dt
+            with _quiet_stdout():  # the Fortran and C++ codes print their warnings to stdout
+                z_out, ok = self.solve(self.c_rhs.address, z, t_eval, data=data, rtol=problem.rtol,
+                                       atol=problem.rtol, mxstep=self.max_steps)
+            self.rhs_calls = int(data[-1])
+            if not ok:  # the rows past the failure are not filled: keep the calls before
+                self.message = f"numbalsoda {self.method} failed (step size or step count)"
+                return FAILED, t, h, k
+            ys = z_out[t_eval.size - (stop - k):] * scale
+            finite = np.all(np.isfinite(ys), axis=1)
+            for j in range(ys.shape[0]):
+                hit = next((index for index, g in stops if g(ys[j], p) < 0.0), None) if finite[j] else None
+                if hit is not None or not finite[j]:  # the stop lies after the sample before
+                    if j:
+                        samples[k:k + j] = ys[:j]
+                        t, y[:] = (k + j - 1) * problem.dt, ys[j - 1]
+                    if hit is None:
+                        self.message = "non-finite state"
+                        return FAILED, t, h, k + j
+                    return rk.EVENT0 + hit, t, h, k + j
+            samples[k:stop] = ys
+            t, y[:], k = (stop - 1) * problem.dt, ys[-1], stop
+            z = ys[-1] / scale
+        return rk.FINISHED, problem.t_end, h, k
+
+    def reason(self, status):
+        return f"failed: {self.message}" if status == FAILED else rk.STATUS[status]
+
+    def counters(self):
+        """``rhs_calls`` (counted in the C function, Jacobian differences included)."""
+        return {"rhs_calls": self.rhs_calls}

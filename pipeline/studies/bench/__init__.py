@@ -1,4 +1,5 @@
-"""Work-precision benchmark: the project's compiled loop against scipy's ``solve_ivp``.
+"""Work-precision benchmark: the project's compiled loop against scipy's ``solve_ivp`` and
+compiled peers.
 
 For each benchmark scene, every method is run over a sweep of relative tolerances; each
 run is scored by its **error** against a reference solution and its **cost** (median wall
@@ -30,10 +31,18 @@ error-vs-evaluations are the SciML-style work-precision diagram.
   estimate their Jacobians themselves. Time = wall time of the ``solve_ivp`` call, median of
   up to ``repeats`` runs (fewer for slow runs, see :func:`run_repeats`); RHS evaluations are
   counted in the wrapper, so they include the Jacobian's finite differences.
+* **Compiled peers** (where numbalsoda is installed: the ``bench`` extra): numbalsoda's LSODA
+  (the Fortran code scipy's LSODA wraps) and DOP853 (C++), calling the same compiled
+  right-hand side as a numba ``cfunc``, no Python per step
+  (:class:`pipeline.integrate.steppers.NumbalsodaStepper`); the states are scaled by
+  atol / rtol so that their scalar atol is the same per-component error test. numbalsoda locates
+  no events: it integrates 4096 samples per call and stops at the first sample past theta_min,
+  and it cannot run the exact friction law (the scene's record says so). ``speedup_vs_compiled``
+  is the speed-up over the fastest of them.
 * **Timing order**: each point is run once (and scored), then timed again round-robin over
   the method's tolerances (:func:`time_rounds`), so its runs are spread over the sweep; and
-  ours (``solver.method`` as the scene asks) runs one more round after each scipy method's
-  sweep, so its median spans the minutes in which scipy was timed (the machine's speed drifts
+  ours (``solver.method`` as the scene asks) runs one more round after each peer's sweep, so
+  its median spans the minutes in which the peers were timed (the machine's speed drifts
   within one process).
 * **Error** of a run: for each of theta, phi', w1 and Fz (recomputed from the sampled states
   by :func:`pipeline.simulation.sample_signals`), max over the samples both runs hold of
@@ -58,21 +67,22 @@ The package, one job per file: ``plan`` (scenes, methods, tolerance grids, caps)
 point).
 """
 from .checks import compile_times, kernel_profile, linearity_check, machine_info, memory_check
-from .plan import (BENCH_SCENES, FULL_TOLERANCES, METHODS, OURS, OURS_EXPLICIT, PROJECT_METHODS, QUICK_T_END,
+from .plan import (BENCH_SCENES, COMPILED_METHODS, FULL_TOLERANCES, METHODS, PEER_METHODS, OURS, OURS_EXPLICIT, PROJECT_METHODS, QUICK_T_END,
                    QUICK_TOLERANCES, REF_RTOL, SCIPY_METHODS, bench_scenes, with_rtol)
 from .plots import plot
 from .run import run_bench, side_lines, summary_lines
-from .runs import first_run_ours, first_run_scipy, reference, run_scipy
+from .runs import first_run_ours, first_run_peer, peer_stepper, peer_unavailable, reference, run_peer
 from .scoring import (ERROR_SIGNALS, MIN_SPAN, TARGETS, cost_at_error, pareto_front, score, signal_errors, speedups,
                       target_key)
 from .timing import Point, run_repeats, set_medians, time_rounds
 from .work_precision import bench_scene
 
 __all__ = [
-    "BENCH_SCENES", "ERROR_SIGNALS", "FULL_TOLERANCES", "METHODS", "MIN_SPAN", "OURS", "OURS_EXPLICIT",
-    "PROJECT_METHODS", "QUICK_TOLERANCES", "QUICK_T_END", "REF_RTOL", "SCIPY_METHODS", "TARGETS", "Point",
-    "bench_scene", "bench_scenes", "compile_times", "cost_at_error", "first_run_ours", "first_run_scipy",
-    "kernel_profile", "linearity_check", "machine_info", "memory_check", "pareto_front", "plot", "reference",
-    "run_bench", "run_repeats", "run_scipy", "score", "set_medians", "side_lines", "signal_errors", "speedups",
-    "summary_lines", "target_key", "time_rounds", "with_rtol",
+    "BENCH_SCENES", "COMPILED_METHODS", "ERROR_SIGNALS", "FULL_TOLERANCES", "METHODS", "MIN_SPAN", "OURS",
+    "OURS_EXPLICIT", "PEER_METHODS", "PROJECT_METHODS", "QUICK_TOLERANCES", "QUICK_T_END", "REF_RTOL",
+    "SCIPY_METHODS", "TARGETS", "Point", "bench_scene", "bench_scenes", "compile_times", "cost_at_error",
+    "first_run_ours", "first_run_peer", "kernel_profile", "linearity_check", "machine_info", "memory_check",
+    "pareto_front", "peer_stepper", "peer_unavailable", "plot", "reference", "run_bench", "run_peer",
+    "run_repeats", "score", "set_medians", "side_lines", "signal_errors", "speedups", "summary_lines",
+    "target_key", "time_rounds", "with_rtol",
 ]

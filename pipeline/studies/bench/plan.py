@@ -30,8 +30,15 @@ PROJECT_METHODS = {OURS: None, OURS_EXPLICIT: "dop853"}
 
 SCIPY_METHODS = ("RK45", "DOP853", "Radau", "LSODA")
 
+#: Compiled peers on the same right-hand side, called as a C function (no Python per step):
+#: numbalsoda's LSODA (the Fortran code scipy's LSODA wraps) and its C++ DOP853. Run where
+#: numbalsoda is installed (the ``bench`` extra).
+COMPILED_METHODS = ("numbalsoda_LSODA", "numbalsoda_DOP853")
 
-METHODS = tuple(PROJECT_METHODS) + SCIPY_METHODS
+#: The methods the project is measured against.
+PEER_METHODS = SCIPY_METHODS + COMPILED_METHODS
+
+METHODS = tuple(PROJECT_METHODS) + PEER_METHODS
 
 REF_RTOL = 1e-13            # the project's reference run
 
@@ -75,6 +82,8 @@ FULL_TOLERANCES = {
     "DOP853": _DECADES,
     "Radau": [10.0 ** -k for k in range(3, 11)],    # 1e-3 .. 1e-10 (slow when tight)
     "LSODA": [10.0 ** -k for k in range(3, 12)],    # 1e-3 .. 1e-11
+    "numbalsoda_LSODA": _DECADES,
+    "numbalsoda_DOP853": _DECADES,
 }
 
 

@@ -15,7 +15,9 @@ def plot(result, path):
     styles = {OURS: ("k", "o", "ours (numba DOP853 + Rodas5P, auto)"),
               OURS_EXPLICIT: ("0.55", "o", "ours, DOP853 only"), "RK45": ("tab:blue", "s", "scipy RK45"),
               "DOP853": ("tab:orange", "^", "scipy DOP853"), "Radau": ("tab:green", "v", "scipy Radau"),
-              "LSODA": ("tab:red", "D", "scipy LSODA")}
+              "LSODA": ("tab:red", "D", "scipy LSODA"),
+              "numbalsoda_LSODA": ("tab:purple", "D", "numbalsoda LSODA (compiled)"),
+              "numbalsoda_DOP853": ("tab:brown", "^", "numbalsoda DOP853 (compiled)")}
     for col, name in enumerate(names):
         rec = result["scenes"][name]
         for row, (key, label) in enumerate((("seconds", "wall time (s, median)"), ("rhs_evals", "RHS evaluations"))):
@@ -38,9 +40,11 @@ def plot(result, path):
             ax.grid(True, which="major", alpha=0.3)
             ax.xaxis.set_minor_formatter(NullFormatter())
             if row == 0:
-                sp = rec["speedup_vs_scipy"]
-                text = ", ".join(f"{k}: {'-' if v is None else f'{v:.1f}x'}" for k, v in sp.items())
-                ax.set_title(f"{name} (t_stop {rec['t_stop_s']:.2f} s)\nspeedup vs fastest scipy: {text}", fontsize=9)
+                text = {peer: ", ".join(f"{k}: {'-' if v is None else f'{v:.1f}x'}"
+                                        for k, v in rec.get(f"speedup_vs_{peer}", {}).items())
+                        for peer in ("scipy", "compiled")}
+                ax.set_title(f"{name} (t_stop {rec['t_stop_s']:.2f} s)\nspeedup vs fastest scipy: {text['scipy']}"
+                             f"\nvs fastest compiled peer: {text['compiled'] or 'not run'}", fontsize=9)
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=9, frameon=False)
     fig.suptitle("Work-precision: error vs cost (shaded: below the reference's error estimate)", fontsize=10)

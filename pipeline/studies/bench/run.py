@@ -39,9 +39,12 @@ def summary_lines(result):
                 parts.append(f"{key}: {ratio:.1f}x vs {d['fastest_scipy']}{flag}")
         gain = ", ".join(f"{k}: {'n/a' if v is None else f'{v:.2f}x'}"
                          for k, v in rec["speedup_vs_dop853_only"].items())
+        compiled = ", ".join(
+            f"{k}: " + ("n/a" if v is None else f"{v:.1f}x vs {rec['speedup_vs_compiled_detail'][k]['fastest_compiled']}")
+            for k, v in rec["speedup_vs_compiled"].items())
         lines.append(f"{name}: speedup at matched error " + "; ".join(parts)
                      + f" [reference error estimate {rec['reference']['error_estimate']:.1e}]"
-                     + f"; auto vs DOP853 only: {gain}")
+                     + f"; vs compiled peers: {compiled}; auto vs DOP853 only: {gain}")
     return lines
 
 
@@ -126,7 +129,13 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
                          "event is located (the events read the rates); scipy: calls of f(t, y), including "
                          "finite-difference Jacobians, its event calls not counted",
             "speedup": "fastest scipy method's cost at the error over ours, both interpolated log-log along "
-                       "their Pareto fronts; null where a method does not reach the error",
+                       "their Pareto fronts; null where a method does not reach the error; speedup_vs_compiled "
+                       "the same against the fastest compiled peer",
+            "compiled_peers": "numbalsoda's LSODA (Fortran) and DOP853 (C++) calling the same compiled RHS as a "
+                              "numba cfunc (no Python per step) on states scaled by atol / rtol, so that their "
+                              "scalar atol is the same per-component error test; numbalsoda locates no events: "
+                              "it integrates 4096 samples per call and stops at the first sample past theta_min "
+                              "(its seconds include that call), and it cannot run the exact friction law",
             "scipy_events": "theta_min (terminal), as the project's stop, and with the exact friction law the "
                             "switch events of the active terms (one solve_ivp call per segment); the project's "
                             "lift-off check is not replicated (no benchmark scene lifts off: see each "

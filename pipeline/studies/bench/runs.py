@@ -1,13 +1,14 @@
-"""The runs that are scored: the project's integrator, scipy's ``solve_ivp`` through the same
-driver, the reference.
+"""The runs that are scored: the project's integrator, its peers (scipy's ``solve_ivp`` and
+numbalsoda's compiled integrators) through the same driver, the reference.
 """
 import dataclasses
+import importlib.util
 import math
 
 from ...integrate import driver
-from ...integrate.steppers import ScipyStepper
+from ...integrate.steppers import NumbalsodaStepper, ScipyStepper
 from ...simulation import disk_problem, simulate, trajectory
-from .plan import (DOP853_CHECK_RTOL, QUICK_RADAU_CHECK_RTOL, QUICK_SCIPY_RUN_CAP_S, RADAU_CHECK_RTOL, REF_RTOL,
+from .plan import (COMPILED_METHODS, DOP853_CHECK_RTOL, QUICK_RADAU_CHECK_RTOL, QUICK_SCIPY_RUN_CAP_S, RADAU_CHECK_RTOL, REF_RTOL,
                    SCIPY_RUN_CAP_S, SELF_CHECK_RTOL, with_rtol)
 from .scoring import signal_errors
 from .timing import Point
@@ -37,33 +38,51 @@ def first_run_ours(scene, rtol, *, method=None):
     return Point(row, traj.signals, lambda: simulate(scene).stats["run_s"], project=True)
 
 
-def run_scipy(scene, method, rtol, *, wall_cap=math.inf):
-    """``solve_ivp(method)`` on ``scene`` at ``rtol``, through the project's driver (the same
-    segments, events and stops as :func:`simulate`): a :class:`pipeline.simulation.Trajectory`.
+def peer_stepper(method, *, wall_cap=math.inf):
+    """The stepper of a peer method: :class:`pipeline.integrate.steppers.NumbalsodaStepper` for
+    :data:`COMPILED_METHODS`, :class:`pipeline.integrate.steppers.ScipyStepper` for the scipy ones."""
+    if method in COMPILED_METHODS:
+        return NumbalsodaStepper(method.split("_", 1)[1].lower(), wall_cap=wall_cap)
+    return ScipyStepper(method, wall_cap=wall_cap)
+
+
+def peer_unavailable(scene, method):
+    """Why ``method`` cannot run ``scene`` (a sentence), or None when it can."""
+    if method not in COMPILED_METHODS:
+        return None
+    if importlib.util.find_spec("numbalsoda") is None:
+        return "numbalsoda is not installed (pip install -e '.[bench]'; it builds with gfortran)"
+    if scene.friction.sign == "exact":
+        return "numbalsoda locates no events, so it cannot run the exact friction law's segments"
+    return None
+
+
+def run_peer(scene, method, rtol, *, wall_cap=math.inf):
+    """A peer ``method`` (:data:`pipeline.studies.bench.plan.PEER_METHODS`) on ``scene`` at ``rtol``,
+    through the project's driver (the same segments, events and stops as :func:`simulate`): a
+    :class:`pipeline.simulation.Trajectory`.
 
     A run still going after ``wall_cap`` seconds stops as ``failed: over the wall cap``, the
-    samples of its finished segments kept. ``stats`` holds the stepper's counters
-    (:meth:`pipeline.integrate.steppers.ScipyStepper.counters`) and ``run_s``.
+    samples it finished kept. ``stats`` holds the stepper's counters and ``run_s``.
     """
     problem = disk_problem(with_rtol(scene, rtol))
-    return trajectory(problem, driver.run(problem, ScipyStepper(method, wall_cap=wall_cap)))
+    return trajectory(problem, driver.run(problem, peer_stepper(method, wall_cap=wall_cap)))
 
 
-def first_run_scipy(scene, method, rtol, *, wall_cap=math.inf):
-    """:func:`run_scipy`, run once: a :class:`Point` (row as :func:`first_run_ours`, with
-    ``rhs_evals`` counting every call of the right-hand side, plus ``nfev``, ``njev``, ``nlu``,
-    and ``warnings`` when there were any)."""
-    traj = run_scipy(scene, method, rtol, wall_cap=wall_cap)
+def first_run_peer(scene, method, rtol, *, wall_cap=math.inf):
+    """:func:`run_peer`, run once: a :class:`Point` (row as :func:`first_run_ours`, with
+    ``rhs_evals`` counting every call of the right-hand side, finite-difference Jacobians
+    included; for scipy also ``nfev``, ``njev``, ``nlu``, and ``warnings`` when there were any)."""
+    traj = run_peer(scene, method, rtol, wall_cap=wall_cap)
     st = traj.stats
-    row = {
-        "tolerance": float(rtol), "seconds_all": [st["run_s"]], "rhs_evals": st["rhs_calls"], "nfev": st["nfev"],
-        "njev": st["njev"], "nlu": st["nlu"], "t_stop_s": traj.t_stop, "stop_reason": traj.stop_reason,
-    }
+    row = {"tolerance": float(rtol), "seconds_all": [st["run_s"]], "rhs_evals": st["rhs_calls"],
+           **{key: st[key] for key in ("nfev", "njev", "nlu") if key in st},
+           "t_stop_s": traj.t_stop, "stop_reason": traj.stop_reason}
     if scene.friction.sign == "exact":
         row["segments"] = 1 + sum(st["friction_segments"].values())
-    if st["warnings"]:
+    if st.get("warnings"):
         row["warnings"] = st["warnings"]
-    return Point(row, traj.signals, lambda: run_scipy(scene, method, rtol, wall_cap=wall_cap).stats["run_s"],
+    return Point(row, traj.signals, lambda: run_peer(scene, method, rtol, wall_cap=wall_cap).stats["run_s"],
                  project=False)
 
 
@@ -84,7 +103,7 @@ def reference(scene, *, quick=False, progress=None):
                                   "error": max(errors.values()), "n_compared": n}
     for method, rtol in (("DOP853", DOP853_CHECK_RTOL),
                          ("Radau", QUICK_RADAU_CHECK_RTOL if quick else RADAU_CHECK_RTOL)):
-        check = run_scipy(scene, method, rtol, wall_cap=QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S)
+        check = run_peer(scene, method, rtol, wall_cap=QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S)
         seconds = check.stats["run_s"]
         errors, n = signal_errors(check.signals, ref)
         checks[method] = {"method": f"scipy {method}", "rtol": rtol, "errors": errors, "error": max(errors.values()),

@@ -78,17 +78,18 @@ def target_key(target):
     return f"1e{round(math.log10(target))}"
 
 
-def speedups(methods, key="seconds"):
-    """``(speedup_vs_scipy, detail)`` of one scene's method rows at :data:`TARGETS`.
+def speedups(methods, key="seconds", *, peers=SCIPY_METHODS, label="scipy"):
+    """``(speedup, detail)`` of one scene's method rows at :data:`TARGETS` against the fastest of ``peers``.
 
     ``key`` is the cost: ``"seconds"`` (median times) or ``"seconds_min"`` (best times).
+    ``label`` names the peers in the detail's keys (``fastest_<label>``, ``<label>``, ...).
     """
     out, detail = {}, {}
     for target in TARGETS:
         tkey = target_key(target)
         ours, ours_how = cost_at_error(methods[OURS]["rows"], target, key)
         per_method = {}
-        for m in SCIPY_METHODS:
+        for m in peers:
             if m in methods:
                 cost, how = cost_at_error(methods[m]["rows"], target, key)
                 evals = cost_at_error(methods[m]["rows"], target, "rhs_evals")[0]
@@ -105,11 +106,11 @@ def speedups(methods, key="seconds"):
             elif ours_how == "bound":
                 bound = "lower bound (our loosest run is already within the target)"
             elif reached[best]["how"] == "bound":
-                bound = "upper bound (the scipy method's loosest run is already within the target)"
+                bound = f"upper bound (the {label} method's loosest run is already within the target)"
         ours_evals = cost_at_error(methods[OURS]["rows"], target, "rhs_evals")[0]
         out[tkey] = ratio
-        detail[tkey] = {"cost": key, "ours_s": ours, "ours_how": ours_how, "fastest_scipy": best,
-                        "fastest_scipy_s": reached[best]["seconds"] if best else None,
-                        "scipy": per_method, "bound": bound, "ours_rhs_evals": ours_evals,
-                        "fastest_scipy_rhs_evals": reached[best]["rhs_evals"] if best else None}
+        detail[tkey] = {"cost": key, "ours_s": ours, "ours_how": ours_how, f"fastest_{label}": best,
+                        f"fastest_{label}_s": reached[best]["seconds"] if best else None,
+                        label: per_method, "bound": bound, "ours_rhs_evals": ours_evals,
+                        f"fastest_{label}_rhs_evals": reached[best]["rhs_evals"] if best else None}
     return out, detail

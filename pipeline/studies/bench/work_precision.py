@@ -1,8 +1,8 @@
 """One scene's work-precision sweep: every method over its tolerances, scored and timed."""
 from ...simulation import sample_rate
-from .plan import (METHODS, OURS, OURS_EXPLICIT, PROJECT_METHODS, QUICK_SCIPY_CAP_S, QUICK_SCIPY_RUN_CAP_S,
-                   SCIPY_CAP_S, SCIPY_METHODS, SCIPY_RUN_CAP_S)
-from .runs import first_run_ours, first_run_scipy, reference
+from .plan import (COMPILED_METHODS, METHODS, OURS, OURS_EXPLICIT, PEER_METHODS, PROJECT_METHODS, QUICK_SCIPY_CAP_S,
+                   QUICK_SCIPY_RUN_CAP_S, SCIPY_CAP_S, SCIPY_RUN_CAP_S)
+from .runs import first_run_ours, first_run_peer, peer_unavailable, reference
 from .scoring import TARGETS, cost_at_error, score, speedups, target_key
 from .timing import set_medians, time_rounds
 
@@ -15,6 +15,14 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
     run_cap = QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S
     methods, ours_points = {}, []
     for method in METHODS:
+        kind = ("project" if method in PROJECT_METHODS else
+                "numbalsoda (compiled, the RHS as a C function)" if method in COMPILED_METHODS else
+                "scipy.integrate.solve_ivp")
+        unavailable = peer_unavailable(scene, method)
+        if unavailable:
+            say(f"{scene.name}: {method} not run: {unavailable}")
+            methods[method] = {"kind": kind, "rows": [], "skipped": [], "unavailable": unavailable}
+            continue
         points, skipped, slow = [], [], None
         for rtol in tolerances[method]:
             if slow is not None:
@@ -23,7 +31,7 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
             if method in PROJECT_METHODS:
                 pt = first_run_ours(scene, rtol, method=PROJECT_METHODS[method])
             else:
-                pt = first_run_scipy(scene, method, rtol, wall_cap=run_cap)
+                pt = first_run_peer(scene, method, rtol, wall_cap=run_cap)
             row = score(pt.row, pt.signals, ref)
             pt.signals = None  # scored: the timing rounds need only the row
             if row["seconds_all"][0] > cap:
@@ -37,14 +45,14 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
                                                            for pt in points))
         if method == OURS:
             ours_points = points
-        elif method in SCIPY_METHODS:  # one more round of ours, between scipy's sweeps
+        elif method in PEER_METHODS:  # one more round of ours, between the peers' sweeps
             for pt in ours_points:
                 pt.row["seconds_all"].append(pt.again())
             set_medians(ours_points)
-        methods[method] = {"kind": "project" if method in PROJECT_METHODS else "scipy.integrate.solve_ivp",
-                           "rows": [pt.row for pt in points], "skipped": skipped}
+        methods[method] = {"kind": kind, "rows": [pt.row for pt in points], "skipped": skipped}
     ratio, detail = speedups(methods)
     ratio_min, _ = speedups(methods, "seconds_min")
+    compiled, compiled_detail = speedups(methods, peers=COMPILED_METHODS, label="compiled")
     switch_gain = {}
     for target in TARGETS:
         ours, explicit = (cost_at_error(methods[m]["rows"], target)[0] for m in (OURS, OURS_EXPLICIT))
@@ -54,5 +62,6 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
         "t_stop_s": ref_info["t_stop_s"], "stop_reason": ref_info["stop_reason"],
         "reference": ref_info, "methods": methods,
         "speedup_vs_scipy": ratio, "speedup_detail": detail, "speedup_vs_scipy_min_times": ratio_min,
+        "speedup_vs_compiled": compiled, "speedup_vs_compiled_detail": compiled_detail,
         "speedup_vs_dop853_only": switch_gain,
     }
