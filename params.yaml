@@ -11,7 +11,8 @@ scenes:
     initial: {kind: pseudosteady, theta_deg: 20, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0}
     t_end: 16
     friction: {sign: smooth, width: 1e-7}
-    solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096}
+    solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
+             precision: float64}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null
@@ -23,7 +24,8 @@ scenes:
     initial: {kind: pseudosteady, theta_deg: 20, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0}
     t_end: 8
     friction: {sign: smooth, width: 1e-7}
-    solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096}
+    solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
+             precision: float64}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null
@@ -35,7 +37,8 @@ scenes:
     initial: {kind: axis_spin, theta_deg: 20, omega: -1.5, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0}
     t_end: 16
     friction: {sign: smooth, width: 1e-7}
-    solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096}
+    solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
+             precision: float64}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null
@@ -47,7 +50,8 @@ scenes:
     initial: {kind: pseudosteady, theta_deg: 20, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0}
     t_end: 10
     friction: {sign: smooth, width: 1e-7}
-    solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096}
+    solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
+             precision: float64}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null

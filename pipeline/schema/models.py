@@ -200,8 +200,10 @@ class Friction(Block):
 @block
 class Solver(Block):
     """Integrator settings: rtol, fs (Hz; None = chosen from the disk), stop angle (deg), step cap,
-    the method (``auto``: DOP853, switching to Rodas5P where the motion is stiff) and the cap on
-    a run's working memory (MB; :func:`pipeline.simulation.disk_problem` refuses a run beyond it)."""
+    the method (``auto``: DOP853, switching to Rodas5P where the motion is stiff), the cap on
+    a run's working memory (MB; :func:`pipeline.simulation.disk_problem` refuses a run beyond it)
+    and the precision ``trajectory.npz`` stores the signals in (``float32`` halves the file; the
+    integration and ``t`` are float64 either way, and the stages read the signals back as float64)."""
 
     rtol: Real = field("give a relative tolerance in [1e-14, 1e-2] (float64 resolves no finer), e.g. 1e-10",
                        1e-10, ge=1e-14, le=1e-2, rule="in [1e-14, 1e-2]")
@@ -211,6 +213,7 @@ class Solver(Block):
                              rule="positive")
     method: Literal[tuple(SOLVER_METHODS)] = field("choose auto, dop853 or rodas5p", "auto")
     max_memory_mb: Positive = field("give the working memory a run may take, in MB, e.g. 4096", 4096.0)
+    precision: Literal["float64", "float32"] = field("choose float64 or float32", "float64")
 
 
 @block

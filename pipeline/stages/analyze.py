@@ -31,9 +31,10 @@ def requested_analyses(scene):
 
 
 def load_run(run_dir):
-    """``(signals, record)`` of a simulate stage's output folder; SceneError naming the fix."""
+    """``(signals, record)`` of a simulate stage's output folder, the signals as float64 whatever
+    ``solver.precision`` stored; SceneError naming the fix."""
     record, signals = read_outputs(run_dir, RUN, TRAJECTORY, command=f"euler-disk simulate SCENE -o {run_dir}")
-    return signals, record
+    return {name: np.asarray(values, dtype=float) for name, values in signals.items()}, record
 
 
 def current_scene(record, scene=None, *, run_dir):

@@ -1,4 +1,6 @@
 """The simulate stage: scene -> ``trajectory.npz`` + ``run.json``."""
+import numpy as np
+
 from ..io import folder_lock, write_json, write_npz
 from ..simulation import SIGNALS, check_working_memory, simulate
 from .common import RUN, TRAJECTORY, package_version, prepare_output_dir, simulation_digest, vouch
@@ -45,7 +47,9 @@ def run_simulate(scene, out_dir, *, fs=None, progress=None):
         # run.json, the completion mark, is written last and vouches for the trajectory by its digest:
         # a run that fails or is killed in between leaves the previous pair, or a trajectory the
         # previous mark does not vouch for (which the next stage refuses), never a new mark.
-        write_npz(out_dir / TRAJECTORY, {name: traj.signals[name] for name in SIGNALS})
+        stored = np.dtype(scene.solver.precision)
+        write_npz(out_dir / TRAJECTORY, {name: traj.signals[name] if name == "t" else traj.signals[name].astype(stored)
+                                         for name in SIGNALS})
         record = vouch(record, out_dir, TRAJECTORY)
         write_json(out_dir / RUN, record)
     return record

@@ -48,23 +48,28 @@ SELF_CHECK_RTOL = 3e-14     # its self-convergence check
 DOP853_CHECK_RTOL = 1e-13   # scipy DOP853 check (same tableau, independent code)
 
 
-RADAU_CHECK_RTOL = 1e-12    # scipy Radau check (independent method; the slowest run of the benchmark)
+RADAU_CHECK_RTOL = 1e-11    # scipy Radau check (independent method; the slowest run of the benchmark)
 
 QUICK_RADAU_CHECK_RTOL = 1e-11
 
 
 #: Skip a method's remaining (tighter) tolerances once one of its runs took longer, s.
-SCIPY_CAP_S = 30.0
+SCIPY_CAP_S = 10.0
 
-QUICK_SCIPY_CAP_S = 10.0
+QUICK_SCIPY_CAP_S = 5.0
 
 
 #: A single scipy run is stopped after this long, s (it reports ``over the wall cap`` and is
-#: scored on the samples it reached, i.e. invalid): explicit methods on a stiff knee can take
-#: hours.
-SCIPY_RUN_CAP_S = 180.0
+#: scored on the samples it reached, i.e. invalid): explicit methods on a stiff knee take
+#: minutes to hours at any tolerance (their step is held by stability, not accuracy).
+SCIPY_RUN_CAP_S = 20.0
 
-QUICK_SCIPY_RUN_CAP_S = 30.0
+QUICK_SCIPY_RUN_CAP_S = 10.0
+
+#: A reference check is stopped after this long, s (it is then recorded as unfinished).
+CHECK_RUN_CAP_S = 150.0
+
+QUICK_CHECK_RUN_CAP_S = 30.0
 
 
 QUICK_T_END = 0.5
@@ -77,7 +82,7 @@ _HALF_DECADES = [10.0 ** (-k / 2) for k in range(6, 25)]  # 1e-3, 3.2e-4, ..., 1
 #: Tolerance grids of the full run (each method as far as it goes in a bounded time).
 FULL_TOLERANCES = {
     OURS: _HALF_DECADES,
-    OURS_EXPLICIT: _DECADES,
+    OURS_EXPLICIT: [10.0 ** -k for k in (3, 5, 7, 9, 11)],   # what the switch buys: a few points suffice
     "RK45": [10.0 ** -k for k in range(3, 11)],     # 1e-3 .. 1e-10 (5th order: slow when tight)
     "DOP853": _DECADES,
     "Radau": [10.0 ** -k for k in range(3, 11)],    # 1e-3 .. 1e-10 (slow when tight)

@@ -8,8 +8,8 @@ from pathlib import Path
 from ...io import write_json
 from ...simulation import simulate
 from .checks import compile_times, kernel_profile, linearity_check, load_average, machine_info, memory_check
-from .plan import (FULL_TOLERANCES, METHODS, QUICK_SCIPY_CAP_S, QUICK_SCIPY_RUN_CAP_S, QUICK_TOLERANCES, REF_RTOL,
-                   SCIPY_CAP_S, SCIPY_RUN_CAP_S, bench_scenes)
+from .plan import (CHECK_RUN_CAP_S, FULL_TOLERANCES, METHODS, QUICK_CHECK_RUN_CAP_S, QUICK_SCIPY_CAP_S,
+                   QUICK_SCIPY_RUN_CAP_S, QUICK_TOLERANCES, REF_RTOL, SCIPY_CAP_S, SCIPY_RUN_CAP_S, bench_scenes)
 from .plots import plot
 from .scoring import ERROR_SIGNALS, MIN_SPAN, TARGETS, target_key
 from .work_precision import bench_scene
@@ -22,6 +22,10 @@ def _tolerance_grid(tolerances, quick):
     if isinstance(tolerances, dict):
         return {m: [float(t) for t in tolerances.get(m, base[m])] for m in METHODS}
     return {m: [float(t) for t in tolerances] for m in METHODS}
+
+
+def _estimate(value):
+    return "none (its check did not finish)" if value is None else f"{value:.1e}"
 
 
 def summary_lines(result):
@@ -43,7 +47,7 @@ def summary_lines(result):
             f"{k}: " + ("n/a" if v is None else f"{v:.1f}x vs {rec['speedup_vs_compiled_detail'][k]['fastest_compiled']}")
             for k, v in rec["speedup_vs_compiled"].items())
         lines.append(f"{name}: speedup at matched error " + "; ".join(parts)
-                     + f" [reference error estimate {rec['reference']['error_estimate']:.1e}]"
+                     + f" [reference error estimate {_estimate(rec['reference']['error_estimate'])}]"
                      + f"; vs compiled peers: {compiled}; auto vs DOP853 only: {gain}")
     return lines
 
@@ -119,7 +123,8 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
             "repeats": repeats, "tolerances": grid, "error_signals": list(ERROR_SIGNALS),
             "targets": [target_key(t) for t in TARGETS], "reference_rtol": REF_RTOL,
             "scipy_cap_s": QUICK_SCIPY_CAP_S if quick else SCIPY_CAP_S,
-            "scipy_run_cap_s": QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S, "min_span": MIN_SPAN,
+            "scipy_run_cap_s": QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S,
+            "check_run_cap_s": QUICK_CHECK_RUN_CAP_S if quick else CHECK_RUN_CAP_S, "min_span": MIN_SPAN,
             "error": "per signal max_k |x_k - x_ref,k| / max_k |x_ref,k| over the samples both runs hold; "
                      "the run's error is the max over the signals",
             "seconds": "ours: median of stats['run_s'] (kernel compiled/loaded before); scipy: median wall time "

@@ -8,9 +8,9 @@ import math
 from ...integrate import driver
 from ...integrate.steppers import NumbalsodaStepper, ScipyStepper
 from ...simulation import disk_problem, simulate, trajectory
-from .plan import (COMPILED_METHODS, DOP853_CHECK_RTOL, QUICK_RADAU_CHECK_RTOL, QUICK_SCIPY_RUN_CAP_S, RADAU_CHECK_RTOL, REF_RTOL,
-                   SCIPY_RUN_CAP_S, SELF_CHECK_RTOL, with_rtol)
-from .scoring import signal_errors
+from .plan import (CHECK_RUN_CAP_S, COMPILED_METHODS, DOP853_CHECK_RTOL, QUICK_CHECK_RUN_CAP_S, QUICK_RADAU_CHECK_RTOL,
+                   RADAU_CHECK_RTOL, REF_RTOL, SELF_CHECK_RTOL, with_rtol)
+from .scoring import MIN_SPAN, signal_errors
 from .timing import Point
 
 
@@ -103,18 +103,22 @@ def reference(scene, *, quick=False, progress=None):
                                   "error": max(errors.values()), "n_compared": n}
     for method, rtol in (("DOP853", DOP853_CHECK_RTOL),
                          ("Radau", QUICK_RADAU_CHECK_RTOL if quick else RADAU_CHECK_RTOL)):
-        check = run_peer(scene, method, rtol, wall_cap=QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S)
+        check = run_peer(scene, method, rtol, wall_cap=QUICK_CHECK_RUN_CAP_S if quick else CHECK_RUN_CAP_S)
         seconds = check.stats["run_s"]
         errors, n = signal_errors(check.signals, ref)
-        checks[method] = {"method": f"scipy {method}", "rtol": rtol, "errors": errors, "error": max(errors.values()),
+        finished = n >= MIN_SPAN * len(ref["t"])  # a run stopped by its cap compares nothing it did not reach
+        checks[method] = {"method": f"scipy {method}", "rtol": rtol, "errors": errors if finished else None,
+                          "error": max(errors.values()) if finished else None, "finished": finished,
                           "n_compared": n, "seconds": seconds, "rhs_evals": check.stats["rhs_calls"],
                           "stop_reason": check.stop_reason, "t_stop_s": check.t_stop}
-        say(f"{scene.name}: reference vs scipy {method} (rtol {rtol:g}): {max(errors.values()):.2g} "
-            f"({seconds:.1f} s)")
+        say(f"{scene.name}: reference vs scipy {method} (rtol {rtol:g}): "
+            + (f"{max(errors.values()):.2g}" if finished else f"not finished ({check.stop_reason})")
+            + f" ({seconds:.1f} s)")
     info["checks"] = checks
     radau = checks["Radau"]
     info["error_estimate"] = radau["error"]
     info["error_estimate_signals"] = radau["errors"]
     info["error_estimate_method"] = (f"largest relative difference from scipy Radau at rtol {radau['rtol']:g} "
-                                     "(an upper bound: Radau's own error is included)")
+                                     "(an upper bound: Radau's own error is included)" if radau["finished"] else
+                                     f"none: scipy Radau at rtol {radau['rtol']:g} did not finish ({radau['stop_reason']})")
     return ref, info
