@@ -1,7 +1,8 @@
 # simulate -> analyze -> render -> report per scene of params.yaml, then the index page with the
 # material comparisons. Each stage calls the euler-disk CLI only and depends on exactly the scene keys it
 # reads (pipeline/stages/common.py: STAGE_KEYS), so an analysis setting reruns analyze and report,
-# nothing upstream. `euler-disk run` does the same without DVC. A stage's code deps are the modules its
+# and simulate only for the analysis list, which model: auto reads (its trajectory is the same
+# unless the choice changes). `euler-disk run` does the same without DVC. A stage's code deps are the modules its
 # module (pipeline/stages/<stage>.py) reaches through imports, the same that euler-disk run's input digest
 # reads (pipeline/_sources.py); tests/test_dvc.py checks them and prints the list when they disagree.
 stages:
@@ -15,6 +16,7 @@ stages:
         - pipeline/_sources.py
         - pipeline/integrate
         - pipeline/io.py
+        - pipeline/model_choice.py
         - pipeline/physics
         - pipeline/scene.py
         - pipeline/schema
@@ -31,6 +33,7 @@ stages:
         - scenes.${key}.t_end
         - scenes.${key}.friction
         - scenes.${key}.solver
+        - scenes.${key}.analysis   # model: auto reads the analysis list (pipeline/model_choice.py)
       outs:
         - data/${key}/trajectory.npz
       metrics:
@@ -58,6 +61,7 @@ stages:
         - pipeline/integrate/rk.py
         - pipeline/integrate/tableaus.py
         - pipeline/io.py
+        - pipeline/model_choice.py
         - pipeline/physics/__init__.py
         - pipeline/physics/coordinates.py
         - pipeline/physics/dynamics.py
@@ -109,6 +113,7 @@ stages:
         - pipeline/integrate/rk.py
         - pipeline/integrate/tableaus.py
         - pipeline/io.py
+        - pipeline/model_choice.py
         - pipeline/physics/__init__.py
         - pipeline/physics/coordinates.py
         - pipeline/physics/dynamics.py
@@ -154,6 +159,7 @@ stages:
         - pipeline/integrate/rk.py
         - pipeline/integrate/tableaus.py
         - pipeline/io.py
+        - pipeline/model_choice.py
         - pipeline/physics/__init__.py
         - pipeline/physics/coordinates.py
         - pipeline/physics/dynamics.py
@@ -185,6 +191,7 @@ stages:
       - pipeline/integrate/rk.py
       - pipeline/integrate/tableaus.py
       - pipeline/io.py
+      - pipeline/model_choice.py
       - pipeline/physics/__init__.py
       - pipeline/physics/coordinates.py
       - pipeline/physics/dynamics.py

@@ -61,8 +61,9 @@ def _simulate_one(ref, out_dir, *, params, fs, overrides, quiet, force=True):
     record = stages.run_simulate(scene, out_dir, fs=fs, progress=progress)
     if progress is not None:
         progress.close()
-    solver, checks = record["solver"], record["checks"]
-    print(f"{scene.name}: {record['stop_reason']} at t = {record['t_stop_s']:.6g} s, "
+    solver, checks, model = record["solver"], record["checks"], record["model"]
+    chosen = f"model auto -> {model['used']}, " if model["requested"] == "auto" else ""
+    print(f"{scene.name}: {chosen}{record['stop_reason']} at t = {record['t_stop_s']:.6g} s, "
           f"{record['n_samples']} samples at {record['fs_hz']:g} Hz, {solver['steps']} steps, "
           f"run {solver['run_s']:.3f} s (compile/load {solver['compile_s']:.2f} s), "
           f"energy budget {checks['energy_budget_error']:.1e}, rolling residual {checks['rolling_residual']:.1e} "

@@ -12,6 +12,7 @@ import numpy as np
 from . import physics
 from .integrate import driver, rk
 from .integrate.steppers import CompiledStepper
+from .model_choice import choose_model, with_model
 from .physics import parameters as P
 from .physics import switching
 from .physics.dynamics import friction_switch, holding_ratio
@@ -76,6 +77,8 @@ class Trajectory:
         Steps, rejected steps, RHS evaluations, compile and run wall times, tolerances.
     checks : dict
         Largest constraint residual and energy-budget error along the samples.
+    model : dict
+        The model the run used and why (:func:`pipeline.model_choice.choose_model`).
     """
 
     signals: dict
@@ -85,6 +88,7 @@ class Trajectory:
     final_state: np.ndarray
     stats: dict = field(default_factory=dict)
     checks: dict = field(default_factory=dict)
+    model: dict = field(default_factory=dict)
 
 
 def initial_state(scene):
@@ -110,7 +114,11 @@ def default_sample_rate(disk):
     The mode's stiff-limit frequency :func:`pipeline.physics.rolling_bending_hz` (84.3 Hz on
     the paper's disk: 2000 Hz).
     """
-    target = 20.0 * physics.rolling_bending_hz(disk)
+    return _round_up_125(20.0 * physics.rolling_bending_hz(disk))
+
+
+def _round_up_125(target):
+    """``target`` (Hz) rounded up to 1, 2 or 5 x 10^k."""
     decade = 10.0 ** math.floor(math.log10(target))
     return next(m * decade for m in (1, 2, 5, 10) if m * decade >= target)
 
@@ -154,8 +162,19 @@ def absolute_tolerance(scene, y0, rtol):
 
 
 def sample_rate(scene):
-    """The scene's output sample rate, Hz: ``solver.fs`` or :func:`default_sample_rate`."""
-    return float(scene.solver.fs or default_sample_rate(scene.disk))
+    """The scene's output sample rate, Hz: ``solver.fs``, or what the later stages read.
+
+    The flexible model (and any model the scene names): :func:`default_sample_rate`, 20 samples
+    per period of the bending mode. ``model: auto`` run as quasistatic has no bending mode to
+    resolve: 20 samples per period of the highest forced frequency
+    (:func:`pipeline.model_choice.choose_model`), rounded up the same way.
+    """
+    if scene.solver.fs:
+        return float(scene.solver.fs)
+    choice = choose_model(scene)
+    if choice["requested"] == "auto" and choice["used"] != "flexible":
+        return _round_up_125(20.0 * choice["wobble_hz"])
+    return default_sample_rate(scene.disk)
 
 
 #: Peak working memory of a run per output sample, bytes: the integrator's states, the named
@@ -189,7 +208,8 @@ def check_working_memory(scene, fs=None):
 def disk_problem(scene, *, fs=None):
     """``scene`` as an integration problem (:class:`pipeline.integrate.driver.Problem`).
 
-    The start in the integrator's coordinates (theta' as its knee coordinate), the parameter
+    With the model the scene runs with (``auto`` resolved: :func:`pipeline.model_choice.with_model`):
+    the start in the integrator's coordinates (theta' as its knee coordinate), the parameter
     vector, the samples at ``fs`` (Hz; default :func:`sample_rate`) over [0, t_end] and the
     tolerances of ``solver.rtol`` (:func:`absolute_tolerance`).
 
@@ -201,6 +221,7 @@ def disk_problem(scene, *, fs=None):
     """
     fs = float(fs or sample_rate(scene))
     check_working_memory(scene, fs)
+    scene, _ = with_model(scene)
     p = physics.parameter_vector(scene)
     y = initial_state(scene)
     atol = absolute_tolerance(scene, y, scene.solver.rtol)
@@ -230,8 +251,10 @@ def simulate(scene, *, fs=None, progress=None):
     problem = disk_problem(scene, fs=fs)
     stepper = CompiledStepper(integrate_disk, method=scene.solver.method, max_steps=scene.solver.max_steps)
     sol = driver.run(problem, stepper, progress=progress)
-    return trajectory(problem, sol, stats=dict(rtol=problem.rtol, atol=problem.atol.tolist(),
+    traj = trajectory(problem, sol, stats=dict(rtol=problem.rtol, atol=problem.atol.tolist(),
                                                method=scene.solver.method))
+    traj.model = choose_model(scene)
+    return traj
 
 
 def trajectory(problem, sol, *, stats=None):

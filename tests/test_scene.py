@@ -14,6 +14,7 @@ from pipeline.physics.friction import SIGN_LAWS
 from pipeline.scene import (
     DEFAULT_SIGN_WIDTH,
     MODELS,
+    SCENE_MODELS,
     Disk,
     Dissipation,
     Friction,
@@ -194,7 +195,7 @@ def test_good_scene_defaults():
     assert scene.friction == Friction() == Friction(sign="smooth", width=DEFAULT_SIGN_WIDTH)
     assert scene.friction.sign in SIGN_LAWS
     assert scene.solver == Solver(rtol=1e-10, fs=None, theta_min_deg=1.0, max_steps=20_000_000)
-    assert scene.model == "flexible" and scene.model in MODELS
+    assert scene.model == "auto" and scene.model in SCENE_MODELS and "auto" not in MODELS
     assert scene.mu == (0.2, 0.3, 0.5)
     assert scene.analysis is None and scene.audio is None
     with pytest.raises(AttributeError):

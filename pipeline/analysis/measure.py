@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import physics
+from ..schema.analyses import ANALYSES
 from ..physics import linearize
 from .spectral import ratio_statistics
 from .contact import contact_diagnostics, friction_ratio
@@ -17,7 +18,6 @@ from .natural import BANDPASS_REL, NATURAL_REFINE, SEARCH_BAND, natural_summary,
 from .rise import fit_rise
 
 #: The analyses a scene can ask for (``analysis: [...]``); all by default.
-ANALYSES = ("forced", "natural", "contact", "rise_fit")
 
 #: Names of the tracks in ``analysis.npz`` and their units.
 TRACK_UNITS = {

@@ -168,7 +168,8 @@ def identify_scenes(runs):
         return min(names, key=lambda n: (n != role, -scenes[n]["disk"]["E"],
                                          -(runs[n]["run"].get("t_stop_s") or 0.0), list(scenes).index(n)))
 
-    flexible = [n for n, s in scenes.items() if s.get("model", "flexible") == "flexible"]
+    flexible = [n for n, entry in runs.items()
+                if ((entry["run"].get("model") or {}).get("used") or scenes[n].get("model", "flexible")) == "flexible"]
     lossy = [n for n in flexible if _dissipative(scenes[n])]
     reference = pick("pseudosteady", (n for n in lossy if scenes[n]["initial"]["kind"] == "pseudosteady"))
     softer = None

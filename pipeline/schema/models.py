@@ -26,12 +26,15 @@ from .types import Block, Free, NonNegative, Positive, Real, Whole, block, field
 from .walk import fields_of, tag
 
 __all__ = [
-    "DEFAULT_SIGN_WIDTH", "INITIAL_KINDS", "MODELS", "SIGN_LAWS", "THICK_DISK_RATIO",
+    "DEFAULT_SIGN_WIDTH", "INITIAL_KINDS", "MODELS", "SCENE_MODELS", "SIGN_LAWS", "THICK_DISK_RATIO",
     "AxisSpinStart", "Disk", "Dissipation", "Friction", "Initial", "InitialStart", "PseudosteadyStart",
     "Scene", "Solver", "Start", "StateStart",
 ]
 
 THICK_DISK_RATIO = 0.1      # c/R above which the thin-plate model is questionable
+#: What ``model:`` may say: ``auto`` (the project chooses: :mod:`pipeline.model_choice`) or one of
+#: the kernels' models.
+SCENE_MODELS = ("auto", *MODELS)
 MIN_THICKNESS_RATIO = 1e-4  # c/R below which the plate is a membrane (and K_w underflows toward 0)
 MAX_MOMENT_RATIO = 10.0     # d_i / (m g R) beyond which the disk stops within a fraction of a turn
 SCENE_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")  # a folder name, never a path
@@ -221,7 +224,7 @@ class Scene(Block):
     """One fully resolved, validated scene (all SI).
 
     ``analysis`` and ``audio`` are free-form plain data, kept for the later stages
-    (which validate them: :func:`pipeline.stages.analyze.requested_analyses`,
+    (which validate them: :func:`pipeline.schema.analyses.requested_analyses`,
     :class:`pipeline.audio.settings.Audio`).
     """
 
@@ -235,7 +238,7 @@ class Scene(Block):
             raise invalid(f"must be a plain name (letters, digits, '.', '_', '-'; not starting with '.'; "
                           f"at most 64 characters), got {show(name)}", fix="name the scene like 'steel_20deg'")
         return name
-    model: Literal[MODELS] = field(f"give one of {_choices(MODELS)}", "flexible")
+    model: Literal[SCENE_MODELS] = field(f"give one of {_choices(SCENE_MODELS)}", "auto")
     disk: Disk = field("give a mapping with E (Pa), rho (kg/m^3), nu, R (m), c (m)")
     g: Positive = field("give the gravitational acceleration in m/s^2, at most 1e3, e.g. 9.81", 9.81, le=1e3,
                         rule="in (0, 1e3]")

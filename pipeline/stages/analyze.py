@@ -1,11 +1,14 @@
 """The analyze stage: ``trajectory.npz`` + ``run.json`` -> ``analysis.json`` + ``analysis.npz``."""
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 
-from ..analysis.measure import ANALYSES, measure
+from ..analysis.measure import measure
 from ..io import folder_lock, write_csv, write_json, write_npz
+from ..model_choice import choose_model
 from ..scene import SceneError, scene_from_dict
+from ..schema.analyses import requested_analyses
 from .common import (
     PLOT, RUN, SUMMARY, TRACKS, TRAJECTORY, analysis_digest, prepare_output_dir, read_outputs, stage_params, vouch,
 )
@@ -13,21 +16,6 @@ from .common import (
 #: Columns of tracks.csv (the DVC plot): frame time and the frequency tracks, s and Hz.
 PLOT_COLUMNS = ("t", "f_forced", "f_forced_err", "psidot_hz", "phidot_hz", "f_wobble_pred", "f_natural",
                 "f_natural_pred", "f_natural_stick_pred")
-
-
-def requested_analyses(scene):
-    """The scene's ``analysis:`` list (default: all of :data:`ANALYSES`), validated."""
-    asked = scene.analysis
-    if asked is None:
-        return ANALYSES
-    if isinstance(asked, dict):
-        asked = asked.get("run", ANALYSES)
-    if not isinstance(asked, (list, tuple)) or not all(isinstance(a, str) for a in asked):
-        raise SceneError("analysis", f"expected a list of names, got {asked!r}", f"give a subset of {list(ANALYSES)}")
-    for name in asked:
-        if name not in ANALYSES:
-            raise SceneError("analysis", f"unknown analysis {name!r}", f"give a subset of {list(ANALYSES)}")
-    return tuple(a for a in ANALYSES if a in asked)
 
 
 def load_run(run_dir):
@@ -46,10 +34,16 @@ def current_scene(record, scene=None, *, run_dir):
     recorded = record["scene"]
     if scene is None:
         return scene_from_dict(recorded, name=recorded.get("name", Path(run_dir).name))
-    if stage_params(scene.to_dict(), "simulate") != stage_params(recorded, "simulate"):
+    if (stage_params(scene.to_dict(), "simulate") != stage_params(recorded, "simulate")
+            or choose_model(scene)["used"] != model_used(record)):
         raise SceneError(str(run_dir), f"trajectory was simulated with other settings than scene '{scene.name}'",
                          f"rerun 'euler-disk simulate {scene.name} -o {run_dir}' first")
     return scene
+
+
+def model_used(record):
+    """The model a run record's trajectory was simulated with (``model: auto`` resolved)."""
+    return (record.get("model") or {}).get("used") or record["scene"]["model"]
 
 
 def run_analyze(run_dir, *, scene=None, out_dir=None):
@@ -75,7 +69,8 @@ def run_analyze(run_dir, *, scene=None, out_dir=None):
         scene = current_scene(record, scene, run_dir=run_dir)
         analyses = requested_analyses(scene)
         out_dir = prepare_output_dir(out_dir or run_dir)
-        result = measure(signals, scene, record["fs_hz"], analyses=analyses)
+        ran = dataclasses.replace(scene, model=model_used(record))
+        result = measure(signals, ran, record["fs_hz"], analyses=analyses)
         summary = {"scene": scene.name, "input_digest": analysis_digest(scene, record), "stop_reason": record["stop_reason"],
                    "t_stop_s": record["t_stop_s"], "trajectory_digest": (record.get("files") or {}).get(TRAJECTORY),
                    **result.summary}

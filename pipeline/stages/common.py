@@ -67,8 +67,11 @@ def stage_digest(scene_dict, stage, *, upstream="", **extra):
 
 
 def simulation_digest(scene, fs):
-    """Digest of the simulate stage's inputs: its scene keys, the sample rate, the code version."""
-    return stage_digest(scene.to_dict(), "simulate", fs=fs)
+    """Digest of the simulate stage's inputs: its scene keys, the sample rate, the model ``auto``
+    chooses (it also reads the analysis list), the code version."""
+    from ..model_choice import choose_model
+
+    return stage_digest(scene.to_dict(), "simulate", fs=fs, model=choose_model(scene)["used"])
 
 
 def analysis_digest(scene, record):

@@ -35,6 +35,7 @@ def run_simulate(scene, out_dir, *, fs=None, progress=None):
             "input_digest": simulation_digest(scene, fs),
             "fs_hz": traj.fs,
             "n_samples": int(traj.signals["t"].size),
+            "model": traj.model,
             "stop_reason": traj.stop_reason,
             "t_stop_s": traj.t_stop,
             "solver": traj.stats,
