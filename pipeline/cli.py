@@ -300,7 +300,8 @@ def build_parser():
     sim.add_argument("scene", metavar="SCENE", help="a scene name in the params file, or a path to a scene YAML file")
     sim.add_argument("-o", "--output", metavar="DIR", help="output folder (default: data/<scene name>)")
     sim.add_argument("--fs", type=positive_hz, metavar="HZ",
-                     help="output sample rate in Hz (default: 20 samples per period of the rolling bending mode)")
+                     help="output sample rate in Hz (default: 20 samples per period of the rolling bending mode, "
+                          "or of the highest forced frequency where model auto runs quasistatic)")
     sim.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
                      help="override a scene value, e.g. --set disk.E=96.5e9 (repeatable)")
     _params_option(sim)
@@ -347,7 +348,7 @@ def build_parser():
                                      "(RK45, DOP853, Radau, LSODA) and, where numbalsoda is installed (the bench "
                                      "extra), of its compiled LSODA and DOP853, on the same compiled right-hand "
                                      "side, against a tight reference; writes OUT/work_precision.json and .png "
-                                     "(about 12 minutes; --quick about one).")
+                                     "(about 15 minutes; --quick about one).")
     _study_options(ben, "reports/bench")
     ben.add_argument("--repeats", type=whole_number(1), default=5, metavar="N", help="timed runs per point (default 5)")
     ben.set_defaults(func=cmd_bench)

@@ -90,8 +90,8 @@ def folder_lock(folder):
     """Hold ``folder`` for this thread's writes; refuse it while another process holds it.
 
     An exclusive ``flock`` on ``folder/.tmp-lock`` (the holder's pid inside), released by the
-    kernel when the holder dies, however. Re-entrant within a thread (a command that runs a
-    stage holds its folder through it). A folder that does not exist yet is not locked: the
+    kernel when the holder dies, however. Re-entrant within a thread (a caller holding the folder
+    may run a stage that takes it again). A folder that does not exist yet is not locked: the
     stage that creates it takes the lock once it has.
 
     Raises
@@ -119,15 +119,18 @@ def folder_lock(folder):
             holder = os.read(fd, 32).decode(errors="replace").strip()
             os.close(fd)
             raise OutputError(f"{folder}: another euler-disk process (pid {holder or '?'}) is writing this folder; "
-                              "wait for it to finish, or write elsewhere (-o)") from None
+                              "wait for it to finish, or use another output folder") from None
         try:
             if os.stat(path).st_ino == os.fstat(fd).st_ino:
                 break
         except FileNotFoundError:
             pass
         os.close(fd)  # the previous holder removed the file as we locked it: lock the new one
-    os.ftruncate(fd, 0)
-    os.write(fd, str(os.getpid()).encode())
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())  # for the message of a process refused; best effort
+    except OSError:
+        pass
     held.add(key)
     try:
         yield

@@ -238,8 +238,7 @@ def simulate(scene, *, fs=None, progress=None):
     scene : pipeline.scene.Scene
         The disk, dissipation, start, duration and solver settings.
     fs : float, optional
-        Output sample rate, Hz. Default: the scene's ``solver.fs`` or
-        :func:`default_sample_rate`.
+        Output sample rate, Hz. Default: :func:`sample_rate`.
     progress : callable, optional
         Called as ``progress(t, t_end)`` (s) between chunks of compiled steps.
 
@@ -317,8 +316,8 @@ def constraint_residuals(s, p):
 
     Returns ``(holonomic, rolling)``, arrays of shape (n_samples,): |z1^2 - R^2 (a31^2 + a32^2)| / R^2
     (Eq. 8), and the larger of |x1' z1 - R^2 (a11' a31 + a12' a32)| and its y twin (Eqs. 9-10)
-    over R z1 max|omega| (A' formed from the partial derivatives of Eq. (4), independently of
-    the kernel).
+    over R z1 max|omega|, the max over the samples so far (so a sample's residual does not depend
+    on later ones; A' formed from the partial derivatives of Eq. (4), independently of the kernel).
     """
     radius = p[P.RADIUS]
     a, a_dot = rotation_matrix(s["phi"], s["theta"], s["psi"], rates=(s["phidot"], s["thetadot"], s["psidot"]))
@@ -327,7 +326,7 @@ def constraint_residuals(s, p):
     rx = s["x1dot"] * z1 - radius ** 2 * (a_dot[:, 0, 0] * a[:, 2, 0] + a_dot[:, 0, 1] * a[:, 2, 1])
     ry = s["y1dot"] * z1 - radius ** 2 * (a_dot[:, 1, 0] * a[:, 2, 0] + a_dot[:, 1, 1] * a[:, 2, 1])
     omega = np.sqrt(s["phidot"] ** 2 + s["thetadot"] ** 2 + s["psidot"] ** 2)
-    speed = radius * np.max(omega, initial=1e-300) * np.maximum(z1, 1e-300)
+    speed = radius * np.maximum.accumulate(np.maximum(omega, 1e-300)) * np.maximum(z1, 1e-300) if omega.size else omega
     return holonomic, np.maximum(np.abs(rx), np.abs(ry)) / speed
 
 

@@ -172,3 +172,17 @@ def test_no_stage_publishes_an_analysis_of_another_trajectory(tmp_path):
     (data / "soft" / "trajectory.npz").write_bytes(b"")                               # truncated
     with pytest.raises(SceneError, match=r"soft/trajectory.npz: is not the file run.json vouches for"):
         stages.run_index(["soft"], data_dir=data, reports_dir=tmp_path / "reports")
+
+
+def test_audio_of_another_trajectory_is_never_published(tmp_path):
+    run_dir = tmp_path / "steel"
+    stages.run_simulate(make_scene("steel", t_end=0.3), run_dir)
+    stages.run_analyze(run_dir)
+    stages.run_render(run_dir)
+    assert read_audio_record(run_dir)["files"]
+    stages.run_simulate(make_scene("steel", t_end=0.3, disk={"E": 150e9}), run_dir)
+    stages.run_analyze(run_dir)                                                      # rendered no more
+    with pytest.raises(SceneError, match=r"audio.json: was rendered from another trajectory .* 'euler-disk render"):
+        read_audio_record(run_dir)
+    with pytest.raises(SceneError, match="rendered from another trajectory"):
+        stages.run_report(run_dir, tmp_path / "reports" / "steel")

@@ -27,7 +27,7 @@ def test_auto_keeps_the_bending_mode_where_the_scene_asks_for_it_or_it_is_near_t
     asked = choose_model(make_scene(model="auto", disk=STIFF))   # every analysis, the natural one among them
     assert asked["used"] == "flexible" and "natural-frequency analysis and the contact diagnostics" in asked["reason"]
     paper = choose_model(make_scene(model="auto", analysis=["forced", "rise_fit"]))
-    assert paper["used"] == "flexible" and paper["error_estimate"] == pytest.approx(9.3e-3, rel=0.02)
+    assert paper["used"] == "flexible" and paper["error_estimate"] == pytest.approx(2 * 9.34e-3, rel=0.02)
     assert paper["wobble_hz"] == pytest.approx(8.21, rel=0.01) and paper["bending_hz"] == pytest.approx(84.9, rel=0.01)
     flat = choose_model(make_scene(model="auto", analysis=["forced"], disk=STIFF, solver={"theta_min_deg": 0.0},
                                    initial={"kind": "pseudosteady", "theta_deg": 20}))

@@ -7,6 +7,7 @@ import pytest
 
 from pipeline.stages import run_analyze, run_simulate
 from pipeline.stages.analyze import load_run
+from pipeline.stages.simulate import stored
 
 from conftest import make_scene
 
@@ -27,4 +28,13 @@ def test_float32_storage_halves_the_trajectory_and_keeps_the_analysis(tmp_path):
     for block, key in (("forced", "ratio_psidot_median"), ("forced", "correlation_psidot"), ("natural", "hz"),
                        ("natural", "hz_err"), ("contact", "min_normal_N")):
         assert narrow[block][key] == pytest.approx(wide[block][key], rel=1e-4), (block, key)
-    assert json.loads((tmp_path / "float32" / "run.json").read_text())["scene"]["solver"]["precision"] == "float32"
+    record = json.loads((tmp_path / "float32" / "run.json").read_text())
+    assert record["scene"]["solver"]["precision"] == "float32"
+    assert record["stored"]["t"] == "float64" and record["stored"]["Fz"] == "float32"
+
+
+def test_a_signal_float32_cannot_hold_is_stored_as_float64():
+    assert stored(np.array([1.0, 1e300]), "float32").dtype == np.float64
+    assert stored(np.array([1.0, np.inf]), "float32").dtype == np.float32     # inf stays inf
+    kept = np.arange(3.0)
+    assert stored(kept, "float64") is kept                                  # no copy

@@ -17,8 +17,6 @@ from .frequencies import (
 from .natural import BANDPASS_REL, NATURAL_REFINE, SEARCH_BAND, natural_summary, natural_track, stick_mask
 from .rise import fit_rise
 
-#: The analyses a scene can ask for (``analysis: [...]``); all by default.
-
 #: Names of the tracks in ``analysis.npz`` and their units.
 TRACK_UNITS = {
     "t": "s", "f_forced": "Hz", "f_forced_err": "Hz", "f_forced_Fz": "Hz", "f_forced_Fz_err": "Hz",

@@ -21,6 +21,7 @@ DOP853 (Fortran and C++) calling the same right-hand side as a C function, the c
 All see the same segments, because the driver, not the stepper, switches them.
 """
 import contextlib
+import ctypes
 import math
 import os
 import sys
@@ -249,6 +250,7 @@ def _quiet_stdout():
         os.dup2(null, 1)
         yield
     finally:
+        ctypes.CDLL(None).fflush(None)  # what the C stdio buffered goes to /dev/null, not to the terminal later
         os.dup2(saved, 1)
         os.close(saved)
         os.close(null)
@@ -314,7 +316,7 @@ class NumbalsodaStepper:
             raise ValueError(f"method: {method!r} is not one of {NUMBALSODA_METHODS}")
         self.method, self.max_steps, self.wall_cap = method, int(max_steps), float(wall_cap)
         self.solve = getattr(numbalsoda, method)
-        self.rhs_calls, self.message, self.deadline = 0, None, math.inf
+        self.rhs_calls, self.calls, self.message, self.deadline = 0, 0, None, math.inf
 
     def _data(self, problem, p):
         scale = problem.atol / problem.rtol
@@ -337,7 +339,7 @@ class NumbalsodaStepper:
         return time.perf_counter() - tick
 
     def begin(self):
-        self.rhs_calls, self.message = 0, None
+        self.rhs_calls, self.calls, self.message = 0, 0, None
         self.deadline = time.perf_counter() + self.wall_cap
 
     def end(self):
@@ -352,16 +354,19 @@ class NumbalsodaStepper:
                 self.message = "over the wall cap"
                 return FAILED, t, h, k
             stop = min(problem.n_samples, k + NUMBALSODA_CHUNK_SAMPLES)
-            t_eval = np.concatenate([[t], np.arange(k, stop) * problem.dt]) if t < k * problem.dt else \
-                np.arange(k, stop) * problem.dt
+            times = np.arange(k, stop) * problem.dt
+            last = stop == problem.n_samples and problem.t_end > times[-1]  # the run ends between samples
+            t_eval = np.concatenate([[t] if t < times[0] else [], times, [problem.t_end] if last else []])
             with _quiet_stdout():  # the Fortran and C++ codes print their warnings to stdout
                 z_out, ok = self.solve(self.c_rhs.address, z, t_eval, data=data, rtol=problem.rtol,
                                        atol=problem.rtol, mxstep=self.max_steps)
-            self.rhs_calls = int(data[-1])
+            self.rhs_calls, self.calls = int(data[-1]), self.calls + 1
             if not ok:  # the rows past the failure are not filled: keep the calls before
                 self.message = f"numbalsoda {self.method} failed (step size or step count)"
                 return FAILED, t, h, k
-            ys = z_out[t_eval.size - (stop - k):] * scale
+            first = t_eval.size - (stop - k) - last
+            ys = z_out[first:first + stop - k] * scale
+            end = z_out[-1] * scale
             finite = np.all(np.isfinite(ys), axis=1)
             for j in range(ys.shape[0]):
                 hit = next((index for index, g in stops if g(ys[j], p) < 0.0), None) if finite[j] else None
@@ -374,13 +379,14 @@ class NumbalsodaStepper:
                         return FAILED, t, h, k + j
                     return rk.EVENT0 + hit, t, h, k + j
             samples[k:stop] = ys
-            t, y[:], k = (stop - 1) * problem.dt, ys[-1], stop
-            z = ys[-1] / scale
+            t, y[:], k = t_eval[-1], end, stop
+            z = end / scale
         return rk.FINISHED, problem.t_end, h, k
 
     def reason(self, status):
         return f"failed: {self.message}" if status == FAILED else rk.STATUS[status]
 
     def counters(self):
-        """``rhs_calls`` (counted in the C function, Jacobian differences included)."""
-        return {"rhs_calls": self.rhs_calls}
+        """``rhs_calls`` (counted in the C function, Jacobian differences included) and ``calls`` of
+        the integrator (each starts afresh: LSODA at order 1, in its non-stiff mode)."""
+        return {"rhs_calls": self.rhs_calls, "calls": self.calls}

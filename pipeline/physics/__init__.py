@@ -19,7 +19,16 @@ __all__ = [
 
 
 def parameter_vector(scene):
-    """The float64 parameter vector of the compiled kernels for ``scene``."""
+    """The float64 parameter vector of the compiled kernels for ``scene``.
+
+    Raises
+    ------
+    ValueError
+        When ``scene.model`` is ``auto``: resolve it first (:func:`pipeline.model_choice.with_model`).
+    """
+    if scene.model not in P.MODELS:
+        raise ValueError(f"model: {scene.model!r} is not a kernel's model {P.MODELS}; resolve model: auto first "
+                         "(pipeline.model_choice.with_model)")
     p = np.zeros(P.N_PARAMS)
     p[P.MASS] = scene.disk.mass
     p[P.RADIUS] = scene.disk.R

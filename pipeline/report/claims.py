@@ -30,6 +30,7 @@ from scipy import stats
 from ..analysis.frequencies import rigid_nutation_ratio
 from ..analysis.material import compare_material, material_pairs
 from ..physics.kinematics import contact_path
+from ..stages.common import model_used
 
 PAPER = "R. Villanueva and M. Epstein, Vibrations of Euler's disk, Phys. Rev. E 71, 066609 (2005)"
 
@@ -168,8 +169,7 @@ def identify_scenes(runs):
         return min(names, key=lambda n: (n != role, -scenes[n]["disk"]["E"],
                                          -(runs[n]["run"].get("t_stop_s") or 0.0), list(scenes).index(n)))
 
-    flexible = [n for n, entry in runs.items()
-                if ((entry["run"].get("model") or {}).get("used") or scenes[n].get("model", "flexible")) == "flexible"]
+    flexible = [n for n, entry in runs.items() if model_used(entry["run"]) == "flexible"]
     lossy = [n for n in flexible if _dissipative(scenes[n])]
     reference = pick("pseudosteady", (n for n in lossy if scenes[n]["initial"]["kind"] == "pseudosteady"))
     softer = None

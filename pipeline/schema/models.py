@@ -202,7 +202,8 @@ class Friction(Block):
 
 @block
 class Solver(Block):
-    """Integrator settings: rtol, fs (Hz; None = chosen from the disk), stop angle (deg), step cap,
+    """Integrator settings: rtol, fs (Hz; None = chosen from the disk and model:
+    :func:`pipeline.simulation.sample_rate`), stop angle (deg), step cap,
     the method (``auto``: DOP853, switching to Rodas5P where the motion is stiff), the cap on
     a run's working memory (MB; :func:`pipeline.simulation.disk_problem` refuses a run beyond it)
     and the precision ``trajectory.npz`` stores the signals in (``float32`` halves the file; the
@@ -210,7 +211,7 @@ class Solver(Block):
 
     rtol: Real = field("give a relative tolerance in [1e-14, 1e-2] (float64 resolves no finer), e.g. 1e-10",
                        1e-10, ge=1e-14, le=1e-2, rule="in [1e-14, 1e-2]")
-    fs: Positive | None = field("give the sample rate in Hz (> 0), or null to choose it from the disk", None)
+    fs: Positive | None = field("give the sample rate in Hz (> 0), or null to choose it from the disk and model", None)
     theta_min_deg: Real = field("give the stop angle in degrees, in [0, 90), e.g. 1", 1.0, ge=0, lt=90)
     max_steps: Whole = field("give a positive whole number of steps, e.g. 20000000", 20_000_000, gt=0,
                              rule="positive")

@@ -10,7 +10,8 @@ from ..model_choice import choose_model
 from ..scene import SceneError, scene_from_dict
 from ..schema.analyses import requested_analyses
 from .common import (
-    PLOT, RUN, SUMMARY, TRACKS, TRAJECTORY, analysis_digest, prepare_output_dir, read_outputs, stage_params, vouch,
+    PLOT, RUN, SUMMARY, TRACKS, TRAJECTORY, analysis_digest, model_used, prepare_output_dir, read_outputs, stage_params,
+    vouch,
 )
 
 #: Columns of tracks.csv (the DVC plot): frame time and the frequency tracks, s and Hz.
@@ -41,11 +42,6 @@ def current_scene(record, scene=None, *, run_dir):
     return scene
 
 
-def model_used(record):
-    """The model a run record's trajectory was simulated with (``model: auto`` resolved)."""
-    return (record.get("model") or {}).get("used") or record["scene"]["model"]
-
-
 def run_analyze(run_dir, *, scene=None, out_dir=None):
     """Measure the trajectory in ``run_dir`` and write ``analysis.json`` and ``analysis.npz``.
 
@@ -64,6 +60,8 @@ def run_analyze(run_dir, *, scene=None, out_dir=None):
     dict
         The summary written to ``analysis.json``.
     """
+    if out_dir is not None:
+        prepare_output_dir(out_dir)  # made before it is locked
     with folder_lock(out_dir or run_dir):
         signals, record = load_run(run_dir)
         scene = current_scene(record, scene, run_dir=run_dir)

@@ -96,7 +96,8 @@ def read_audio_record(run_dir):
     pipeline.scene.SceneError
         When an entry names a file the render stage does not write (``audio/<kind>.wav``): a
         record that points elsewhere (``../../etc/hostname``) is never followed; or when a file
-        is not the one the record vouches for (:func:`intact`).
+        is not the one the record vouches for (:func:`intact`), or the render was made from
+        another trajectory than the folder's analysis.
     """
     from ..scene import SceneError
 
@@ -111,7 +112,16 @@ def read_audio_record(run_dir):
     if not intact(run_dir, record):
         raise SceneError(str(Path(run_dir) / AUDIO_DIR), "holds files audio.json does not vouch for (missing, "
                          "edited, or from another render)", f"run 'euler-disk render {run_dir}' again")
+    analysed = (read_json(Path(run_dir) / SUMMARY) or {}).get("trajectory_digest")
+    if record.get("trajectory_digest") != analysed:
+        raise SceneError(str(Path(run_dir) / AUDIO), "was rendered from another trajectory than the one analysed "
+                         "in the run folder", f"run 'euler-disk render {run_dir}' again")
     return record
+
+
+def model_used(record):
+    """The model a run record's trajectory was simulated with (``model: auto`` resolved)."""
+    return (record.get("model") or {}).get("used") or record["scene"].get("model", "flexible")
 
 
 def recorded_digest(path):

@@ -4,11 +4,12 @@ comparisons of every pair of scenes that differ only in E, rho, nu."""
 import os
 from pathlib import Path
 
-from ..io import atomic_path, folder_lock, read_npz, write_json
+from ..io import atomic_path, folder_lock, write_json
 from ..analysis.material import material_pairs
 from ..report import html
 from ..report.claims import paper_claims
-from .common import SUMMARY, TRAJECTORY, prepare_output_dir, read_analysis, read_audio_record, read_run_record
+from .analyze import load_run
+from .common import SUMMARY, prepare_output_dir, read_analysis, read_audio_record, read_run_record
 from .compare import MATERIAL, run_compare
 from .report import planned_figures
 
@@ -59,7 +60,7 @@ def run_index(scenes, *, data_dir="data", reports_dir="reports"):
         comparisons = [run_compare(data_dir / a, data_dir / b, reports_dir / "compare" / f"{b}_vs_{a}.json")
                        for a, b in material_pairs(named, material=MATERIAL)]
         runs = {s["name"]: {"run": s["run"], "analysis": s["analysis"],
-                            "trajectory": read_npz(data_dir / s["name"] / TRAJECTORY), "tracks": s["tracks"]}
+                            "trajectory": load_run(data_dir / s["name"])[0], "tracks": s["tracks"]}
                 for s in sections}
         claims = paper_claims(runs, comparisons=comparisons)
         write_json(reports_dir / "claims.json", claims)

@@ -146,6 +146,7 @@ def _render(run_dir, scene, progress):
                                 sim_duration, steps) for kind in plans]
         result = {
             "scene": scene_obj.name, "input_digest": render_digest(scene_obj, summary),
+            "trajectory_digest": summary.get("trajectory_digest"),
             "version": package_version(), "settings": settings.to_dict(), "files": entries, "skipped": skipped,
             "plate": {**plate_info, "loss_factor": settings.loss_factor,
                       "decay_rate_rule": "sigma = loss_factor x omega / 2",

@@ -48,9 +48,19 @@ def run_simulate(scene, out_dir, *, fs=None, progress=None):
         # run.json, the completion mark, is written last and vouches for the trajectory by its digest:
         # a run that fails or is killed in between leaves the previous pair, or a trajectory the
         # previous mark does not vouch for (which the next stage refuses), never a new mark.
-        stored = np.dtype(scene.solver.precision)
-        write_npz(out_dir / TRAJECTORY, {name: traj.signals[name] if name == "t" else traj.signals[name].astype(stored)
-                                         for name in SIGNALS})
+        arrays = {name: stored(traj.signals[name], scene.solver.precision if name != "t" else "float64")
+                  for name in SIGNALS}
+        record["stored"] = {name: str(values.dtype) for name, values in arrays.items()}
+        write_npz(out_dir / TRAJECTORY, arrays)
         record = vouch(record, out_dir, TRAJECTORY)
         write_json(out_dir / RUN, record)
     return record
+
+
+def stored(values, precision):
+    """``values`` as ``precision`` stores them, or as float64 where float32 would overflow a finite value."""
+    with np.errstate(over="ignore"):
+        narrow = values.astype(precision, copy=False)
+    if narrow.dtype != values.dtype and np.any(np.isfinite(values) & ~np.isfinite(narrow)):
+        return values
+    return narrow

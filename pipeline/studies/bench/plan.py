@@ -66,10 +66,12 @@ SCIPY_RUN_CAP_S = 20.0
 
 QUICK_SCIPY_RUN_CAP_S = 10.0
 
-#: A reference check is stopped after this long, s (it is then recorded as unfinished).
-CHECK_RUN_CAP_S = 150.0
+#: A reference check is stopped after this long, s (it is then recorded as unfinished): Radau's,
+#: the independent one, gets minutes; DOP853's, which shares our tableau, gets what an explicit
+#: method needs where the scene is not stiff (on the stiff knee it takes many minutes at any rtol).
+CHECK_RUN_CAP_S = {"Radau": 300.0, "DOP853": 20.0}
 
-QUICK_CHECK_RUN_CAP_S = 30.0
+QUICK_CHECK_RUN_CAP_S = {"Radau": 30.0, "DOP853": 10.0}
 
 
 QUICK_T_END = 0.5

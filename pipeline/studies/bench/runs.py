@@ -2,7 +2,7 @@
 numbalsoda's compiled integrators) through the same driver, the reference.
 """
 import dataclasses
-import importlib.util
+import importlib
 import math
 
 from ...integrate import driver
@@ -50,9 +50,11 @@ def peer_unavailable(scene, method):
     """Why ``method`` cannot run ``scene`` (a sentence), or None when it can."""
     if method not in COMPILED_METHODS:
         return None
-    if importlib.util.find_spec("numbalsoda") is None:
-        return "numbalsoda is not installed (pip install -e '.[bench]'; it builds with gfortran)"
-    if scene.friction.sign == "exact":
+    try:
+        importlib.import_module("numbalsoda")
+    except Exception as exc:  # noqa: BLE001 -- not installed, or its build does not load
+        return f"numbalsoda does not load ({type(exc).__name__}: pip install -e '.[bench]'; it builds with gfortran)"
+    if scene.friction.sign == "exact" and any(d > 0.0 for d in scene.dissipation.d):
         return "numbalsoda locates no events, so it cannot run the exact friction law's segments"
     return None
 
@@ -103,7 +105,7 @@ def reference(scene, *, quick=False, progress=None):
                                   "error": max(errors.values()), "n_compared": n}
     for method, rtol in (("DOP853", DOP853_CHECK_RTOL),
                          ("Radau", QUICK_RADAU_CHECK_RTOL if quick else RADAU_CHECK_RTOL)):
-        check = run_peer(scene, method, rtol, wall_cap=QUICK_CHECK_RUN_CAP_S if quick else CHECK_RUN_CAP_S)
+        check = run_peer(scene, method, rtol, wall_cap=(QUICK_CHECK_RUN_CAP_S if quick else CHECK_RUN_CAP_S)[method])
         seconds = check.stats["run_s"]
         errors, n = signal_errors(check.signals, ref)
         finished = n >= MIN_SPAN * len(ref["t"])  # a run stopped by its cap compares nothing it did not reach

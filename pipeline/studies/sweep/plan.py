@@ -64,7 +64,7 @@ class SweepPlan:
     @property
     def analyses(self):
         needed = {o[3] for o in self.outputs if o[3] is not None}
-        from ...analysis.measure import ANALYSES
+        from ...schema.analyses import ANALYSES
         return tuple(a for a in ANALYSES if a in needed)
 
 

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import json
 import math
 import os
@@ -54,14 +55,15 @@ def run_scene(task):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            scene = scene_from_dict(scene_data, name=name)
+            scene = scene_from_dict({**scene_data, "analysis": list(analyses)}, name=name)  # what auto reads
             traj = simulate(scene, fs=fs)
             record["run"] = {"stop_reason": traj.stop_reason, "t_stop": traj.t_stop, "fs": traj.fs,
                              "steps": traj.stats["steps"], "rhs_evaluations": traj.stats["rhs_evaluations"],
                              "run_s": traj.stats["run_s"], **traj.checks}
             if analyses:
                 try:
-                    record.update(measure(traj.signals, scene, traj.fs, analyses=analyses).summary)
+                    ran = dataclasses.replace(scene, model=traj.model["used"])
+                    record.update(measure(traj.signals, ran, traj.fs, analyses=analyses).summary)
                 except Exception as exc:  # noqa: BLE001 -- one scene's failure must not end the sweep
                     row["error"] = f"analysis: {type(exc).__name__}: {exc}"
                 skipped = record.get("skipped") or {}
