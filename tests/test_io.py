@@ -93,7 +93,7 @@ def test_a_folder_another_process_writes_is_refused_with_its_pid(held_elsewhere,
     folder, holder = held_elsewhere
     pid = holder.pid
     with pytest.raises(OutputError, match=rf"run: another euler-disk process \(pid {pid}\) is writing this folder; "
-                                          r"wait for it to finish, or write elsewhere \(-o\)"):
+                                          r"wait for it to finish, or use another output folder"):
         with folder_lock(folder):
             pass
     code = main(["simulate", "pseudosteady", "-o", str(folder), "-q", "--set", "t_end=0.2"])
