@@ -177,10 +177,11 @@ def sample_rate(scene):
     return default_sample_rate(scene.disk)
 
 
-#: Peak working memory of a run per output sample, bytes: the integrator's states, the named
-#: signals and the constraint checks' rotation matrices (tracemalloc peak of :func:`simulate`,
-#: 872 bytes, rounded up).
-BYTES_PER_SAMPLE = 900
+#: Peak working memory of a run per output sample, bytes: the integrator's states, their physical
+#: copy and the named signals (tracemalloc peak of the simulate stage over a million samples,
+#: 352 bytes, float64 or float32 storage, rounded up), and of one block of the constraint checks'
+#: rotation matrices (:data:`RESIDUAL_BLOCK` samples at ~700 bytes), MB.
+BYTES_PER_SAMPLE = 400
 
 
 def sample_count(t_end, fs):
@@ -190,7 +191,7 @@ def sample_count(t_end, fs):
 
 def working_memory_mb(scene, fs):
     """Estimated peak working memory of simulating ``scene`` sampled at ``fs`` Hz, MB."""
-    return sample_count(scene.t_end, fs) * BYTES_PER_SAMPLE / 1e6
+    return (sample_count(scene.t_end, fs) * BYTES_PER_SAMPLE + RESIDUAL_BLOCK * RESIDUAL_BLOCK_BYTES) / 1e6
 
 
 def check_working_memory(scene, fs=None):
@@ -311,6 +312,12 @@ def sample_signals(Y, p, fs, *, pieces=None):
 CONSTRAINT_BOUND = 1e-8
 
 
+#: Samples per block of :func:`constraint_residuals`, and the bytes a sample of a block takes while
+#: it lives (the rotation matrices and their products): formed a block at a time, not for the
+#: whole run (they took 520 of the 872 bytes a sample a run peaked at before).
+RESIDUAL_BLOCK, RESIDUAL_BLOCK_BYTES = 1 << 16, 800
+
+
 def constraint_residuals(s, p):
     """Per-sample residuals of the contact constraints, dimensionless.
 
@@ -320,14 +327,19 @@ def constraint_residuals(s, p):
     on later ones; A' formed from the partial derivatives of Eq. (4), independently of the kernel).
     """
     radius = p[P.RADIUS]
-    a, a_dot = rotation_matrix(s["phi"], s["theta"], s["psi"], rates=(s["phidot"], s["thetadot"], s["psidot"]))
     z1 = s["z1"]
-    holonomic = np.abs(z1 ** 2 - radius ** 2 * (a[:, 2, 0] ** 2 + a[:, 2, 1] ** 2)) / radius ** 2
-    rx = s["x1dot"] * z1 - radius ** 2 * (a_dot[:, 0, 0] * a[:, 2, 0] + a_dot[:, 0, 1] * a[:, 2, 1])
-    ry = s["y1dot"] * z1 - radius ** 2 * (a_dot[:, 1, 0] * a[:, 2, 0] + a_dot[:, 1, 1] * a[:, 2, 1])
     omega = np.sqrt(s["phidot"] ** 2 + s["thetadot"] ** 2 + s["psidot"] ** 2)
     speed = radius * np.maximum.accumulate(np.maximum(omega, 1e-300)) * np.maximum(z1, 1e-300) if omega.size else omega
-    return holonomic, np.maximum(np.abs(rx), np.abs(ry)) / speed
+    holonomic, rolling = np.empty_like(z1), np.empty_like(z1)
+    for k in range(0, z1.size, RESIDUAL_BLOCK):
+        b = slice(k, k + RESIDUAL_BLOCK)
+        a, a_dot = rotation_matrix(s["phi"][b], s["theta"][b], s["psi"][b],
+                                   rates=(s["phidot"][b], s["thetadot"][b], s["psidot"][b]))
+        holonomic[b] = np.abs(z1[b] ** 2 - radius ** 2 * (a[:, 2, 0] ** 2 + a[:, 2, 1] ** 2)) / radius ** 2
+        rx = s["x1dot"][b] * z1[b] - radius ** 2 * (a_dot[:, 0, 0] * a[:, 2, 0] + a_dot[:, 0, 1] * a[:, 2, 1])
+        ry = s["y1dot"][b] * z1[b] - radius ** 2 * (a_dot[:, 1, 0] * a[:, 2, 0] + a_dot[:, 1, 1] * a[:, 2, 1])
+        rolling[b] = np.maximum(np.abs(rx), np.abs(ry)) / speed[b]
+    return holonomic, rolling
 
 
 def budget_checks(s, p):

@@ -33,7 +33,7 @@ from conftest import make_scene
     ("initial.theta_deg=1e-298", "initial.theta_deg: must be in [0.001, 90)"),
     ("initial.theta_deg=0.5", "initial.theta_deg: is below the stop angle solver.theta_min_deg = 1"),
     ("disk.E=1e300", "disk.E: must be in [1000, 1e+16]"),
-    ("t_end=1e6", "t_end: 1e+06 s at 2000 Hz needs ~1,800,000 MB of working memory"),
+    ("t_end=1e6", "t_end: 1e+06 s at 2000 Hz needs ~800,052 MB of working memory"),
 ], ids=lambda v: v.split("=")[0] if "=" in v and ":" not in v else None)
 def test_values_beyond_what_can_run_are_refused_with_their_range(tmp_path, capsys, override, message):
     tick = time.perf_counter()
@@ -46,7 +46,7 @@ def test_values_beyond_what_can_run_are_refused_with_their_range(tmp_path, capsy
 
 def test_the_working_memory_cap_is_the_scene_s_to_raise():
     scene = load_scene("pseudosteady", overrides=["t_end=2", "solver.fs=2e6", "solver.max_memory_mb=1000"])
-    with pytest.raises(Exception, match=r"t_end: 2 s at 2e\+06 Hz needs ~3,600 MB .* raise solver.max_memory_mb"):
+    with pytest.raises(Exception, match=r"t_end: 2 s at 2e\+06 Hz needs ~1,652 MB .* raise solver.max_memory_mb"):
         simulate(scene)
 
 

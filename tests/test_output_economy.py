@@ -1,10 +1,12 @@
 """What a run stores: solver.precision float32 halves trajectory.npz and changes no reported number
 beyond what float32 can carry."""
 import json
+import tracemalloc
 
 import numpy as np
 import pytest
 
+from pipeline.simulation import BYTES_PER_SAMPLE, RESIDUAL_BLOCK, RESIDUAL_BLOCK_BYTES, working_memory_mb
 from pipeline.stages import run_analyze, run_simulate
 from pipeline.stages.analyze import load_run
 from pipeline.stages.simulate import stored
@@ -38,3 +40,22 @@ def test_a_signal_float32_cannot_hold_is_stored_as_float64():
     assert stored(np.array([1.0, np.inf]), "float32").dtype == np.float32     # inf stays inf
     kept = np.arange(3.0)
     assert stored(kept, "float64") is kept                                  # no copy
+
+
+def test_the_working_memory_estimate_bounds_what_a_run_takes(tmp_path):
+    """The estimate the memory cap is checked against holds the stage's tracemalloc peak, and a run
+    keeps near what it stores (the constraint checks are formed a block at a time)."""
+    scene = make_scene(t_end=0.5, solver={"fs": 400_000.0})
+    run_simulate(make_scene(t_end=0.01), tmp_path / "warm")            # compile or load outside the count
+    tracemalloc.start()
+    try:
+        record = run_simulate(scene, tmp_path / "run")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    n = record["n_samples"]
+    assert n == 200_001
+    assert peak < working_memory_mb(scene, 400_000.0) * 1e6
+    assert peak < n * BYTES_PER_SAMPLE + RESIDUAL_BLOCK * RESIDUAL_BLOCK_BYTES
+    per_sample = (peak - RESIDUAL_BLOCK * RESIDUAL_BLOCK_BYTES) / n
+    assert per_sample < 3 * 17 * 8            # within a few times the 17 float64 signals it stores
