@@ -179,8 +179,8 @@ def sample_rate(scene):
 
 #: Peak working memory of a run per output sample, bytes: the integrator's states, their physical
 #: copy and the named signals (tracemalloc peak of the simulate stage over a million samples,
-#: 352 bytes, float64 or float32 storage, rounded up), and of one block of the constraint checks'
-#: rotation matrices (:data:`RESIDUAL_BLOCK` samples at ~700 bytes), MB.
+#: 352 bytes, float64 or float32 storage, rounded up); :func:`working_memory_mb` adds one block
+#: of the constraint checks (:data:`RESIDUAL_BLOCK` x :data:`RESIDUAL_BLOCK_BYTES`).
 BYTES_PER_SAMPLE = 400
 
 
@@ -266,17 +266,20 @@ def trajectory(problem, sol, *, stats=None):
     signals = sample_signals(physics.to_physical(sol.y, p), p, problem.fs, pieces=sol.pieces)
     stop_reason, t_stop = sol.stop_reason, sol.t_stop
     final_state = physics.to_physical(sol.y_stop, sol.pieces[-1][1])
-    beyond = np.flatnonzero(np.maximum(*constraint_residuals(signals, p)) > CONSTRAINT_BOUND)
+    residuals = constraint_residuals(signals, p)
+    beyond = np.flatnonzero(np.maximum(*residuals) > CONSTRAINT_BOUND)
     if beyond.size:  # the run ends at the last sample within the bound (the start is always kept)
         k = max(int(beyond[0]), 1)
         signals = {name: values[:k] for name, values in signals.items()}
+        residuals = tuple(r[:k] for r in residuals)  # causal: the kept samples' residuals are the same
         p_k = next(p_j for j, p_j in reversed(sol.pieces) if j <= k - 1)
         stop_reason, t_stop = "constraint_residual", float(signals["t"][-1])
         final_state = physics.to_physical(sol.y[k - 1], p_k)
     stats_out = dict(sol.stats, compile_s=sol.compile_s, run_s=sol.run_s, **(stats or {}),
                      friction_segments=sol.segments)
     return Trajectory(signals=signals, fs=problem.fs, stop_reason=stop_reason, t_stop=t_stop,
-                      final_state=final_state, stats=stats_out, checks=budget_checks(signals, p))
+                      final_state=final_state, stats=stats_out,
+                      checks=budget_checks(signals, p, residuals=residuals))
 
 
 def sample_signals(Y, p, fs, *, pieces=None):
@@ -342,13 +345,14 @@ def constraint_residuals(s, p):
     return holonomic, rolling
 
 
-def budget_checks(s, p):
+def budget_checks(s, p, *, residuals=None):
     """Largest constraint residuals and energy-budget error along the samples.
 
     Returns a dict with ``holonomic_residual`` and ``rolling_residual``, the largest of
-    :func:`constraint_residuals`, and ``energy_budget_error`` = max |E(t) + W(t) - E(0)| / E(0).
+    :func:`constraint_residuals` (``residuals``: those already formed for ``s``), and
+    ``energy_budget_error`` = max |E(t) + W(t) - E(0)| / E(0).
     """
-    holonomic, rolling = constraint_residuals(s, p)
+    holonomic, rolling = constraint_residuals(s, p) if residuals is None else residuals
     budget = s["energy"] + s["dissipated"]
     return {
         "holonomic_residual": float(np.max(holonomic, initial=0.0)),

@@ -9,7 +9,7 @@ from ..analysis.material import material_pairs
 from ..report import html
 from ..report.claims import paper_claims
 from .analyze import load_run
-from .common import SUMMARY, prepare_output_dir, read_analysis, read_audio_record, read_run_record
+from .common import RUN, SUMMARY, prepare_output_dir, read_analysis, read_audio_record
 from .compare import MATERIAL, run_compare
 from .report import planned_figures
 
@@ -42,15 +42,16 @@ def run_index(scenes, *, data_dir="data", reports_dir="reports"):
         sections = []
         for name in scenes:
             run_dir = data_dir / name
-            run = read_run_record(run_dir)
-            if run is None:
+            if not (run_dir / RUN).exists():
                 continue
+            trajectory, run = load_run(run_dir)  # checked against the digest run.json vouches for
             summary, tracks = read_analysis(run_dir, run) if (run_dir / SUMMARY).exists() else (None, None)
             sections.append({
                 "name": name,
                 "run": run,
                 "analysis": summary,
                 "tracks": tracks,
+                "trajectory": trajectory,
                 "audio": read_audio_record(run_dir),
                 "figures": [(f"{name}/{file}", caption) for file, caption in planned_figures(run_dir)],
                 "audio_href": Path(os.path.relpath(run_dir, reports_dir)).as_posix(),
@@ -60,7 +61,7 @@ def run_index(scenes, *, data_dir="data", reports_dir="reports"):
         comparisons = [run_compare(data_dir / a, data_dir / b, reports_dir / "compare" / f"{b}_vs_{a}.json")
                        for a, b in material_pairs(named, material=MATERIAL)]
         runs = {s["name"]: {"run": s["run"], "analysis": s["analysis"],
-                            "trajectory": load_run(data_dir / s["name"])[0], "tracks": s["tracks"]}
+                            "trajectory": s["trajectory"], "tracks": s["tracks"]}
                 for s in sections}
         claims = paper_claims(runs, comparisons=comparisons)
         write_json(reports_dir / "claims.json", claims)
