@@ -107,7 +107,7 @@ class _Cache(FunctionCache):
 def kernel(func=None, /, **options):
     """``numba.njit(**options)``, cached on disk in the folder of the kernel's sources.
 
-    Used as ``@kernel`` or ``@kernel(inline="always")``.
+    Used as ``@kernel`` or with options, ``@kernel(error_model="numpy")``.
 
     Parameters
     ----------

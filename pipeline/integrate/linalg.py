@@ -5,7 +5,7 @@ import numpy as np
 from .._numba_cache import kernel
 
 
-@kernel(inline="always")
+@kernel
 def lu_factor(W, piv):
     """Factor ``W`` (n, n) in place as P W = L U; ``piv`` (n,) receives the row swaps.
 
@@ -38,7 +38,7 @@ def lu_factor(W, piv):
     return True
 
 
-@kernel(inline="always")
+@kernel
 def lu_solve(W, piv, b):
     """Solve ``W x = b`` in place in ``b`` with the factors of :func:`lu_factor`."""
     n = W.shape[0]
@@ -58,7 +58,7 @@ def lu_solve(W, piv, b):
         b[i] = acc / W[i, i]
 
 
-@kernel(inline="always")
+@kernel
 def factor_shifted(J, active, shift, W, piv):
     """Factor ``shift I - J`` on the states the rates depend on, for :func:`solve_shifted`.
 
@@ -93,7 +93,7 @@ def factor_shifted(J, active, shift, W, piv):
     return lu_factor(W, piv)
 
 
-@kernel(inline="always")
+@kernel
 def solve_shifted(W, piv, J, active, passive, shift, b, x_active):
     """Solve ``(shift I - J) x = b`` in place in ``b`` with the factors of :func:`factor_shifted`.
 

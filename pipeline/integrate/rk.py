@@ -25,16 +25,16 @@ receives a compiled function as an argument, so composition happens at bind time
 
 The loop proper does no reference counting. :func:`adaptive_loop` checks the arrays' shapes,
 allocates the work arrays and hands them to :func:`advance`, the loop proper, which allocates
-nothing and is compiled without numba's runtime (``_nrt=False``); its helpers below are compiled
-``inline="always"``, and so are the disk's dynamics within ``rhs``. Otherwise every array that
-passes a call or an inlined argument is counted in and out of numba's runtime (atomic operations
-that its pruning pass leaves in branching code, numba/numba#2350), which cost more than the
-arithmetic (``docs/numerics.md``, "The compiled loop", has the measurements). ``rhs`` and
-``events`` keep the runtime: compiled without it they take as long.
+nothing and is compiled without numba's runtime (``_nrt=False``). Otherwise every array that
+passes a call is counted in and out of numba's runtime (atomic operations that its pruning pass
+leaves in branching code, numba/numba#2350), which cost more than the arithmetic
+(``docs/numerics.md``, "The compiled loop", has the measurements). ``rhs`` and ``events`` keep
+the runtime: compiled without it they take as long. The helpers are plain compiled calls, left
+to LLVM to inline: inlining them in numba's IR as well made no measurable difference to the run
+time and cost a third more compile time.
 
 Contract of the bound functions (compiled with numba). They are called from code compiled
-without numba's runtime: one compiled ``inline="always"`` must not allocate, and none may return
-an array (its reference would never be released).
+without numba's runtime: none may return an array (its reference would never be released).
 
 ``rhs(t, y, p, dydt)``
     writes dy/dt, shape (n,), into ``dydt``; ``p`` is a float64 parameter array. The
@@ -109,7 +109,7 @@ EVENT_RESOLUTION = 1e-14
 EVENT_ITERATIONS = 100
 
 
-@kernel(inline="always")
+@kernel
 def no_difference_limit(j, y, p):
     """The default ``difference_limit``: none (the usual sqrt(eps) x max(|y_j|, atol_j) holds)."""
     return np.inf
@@ -125,7 +125,7 @@ jacobian_columns = np.zeros(0, dtype=np.int64)
 difference_limit = no_difference_limit
 
 
-@kernel(inline="always")
+@kernel
 def error_norm(K, h, y, y_new, rtol, atol):
     """RMS error of the DOP853 step with the combined 5th/3rd-order estimate.
 
@@ -159,7 +159,7 @@ def error_norm(K, h, y, y_new, rtol, atol):
     return abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * n)
 
 
-@kernel(inline="always")
+@kernel
 def stage_state(K, weights, s, h, y, out):
     """``out = y + h * sum_{j < s} weights[j] K[j]``: a stage's input or the step's result."""
     for i in range(y.shape[0]):
@@ -169,7 +169,7 @@ def stage_state(K, weights, s, h, y, out):
         out[i] = y[i] + h * acc
 
 
-@kernel(inline="always")
+@kernel
 def rms_error(e, y, y_new, rtol, atol):
     """RMS of the error estimate ``e`` (n,) over the per-component tolerance."""
     n = y.shape[0]
@@ -180,7 +180,7 @@ def rms_error(e, y, y_new, rtol, atol):
     return np.sqrt(acc / n)
 
 
-@kernel(inline="always")
+@kernel
 def rodas_dense_coefficients(U, y_old, y_new, F):
     """Fill ``F`` (shape (7, n)) with the 4th-order interpolant of a Rodas5P step.
 
@@ -203,7 +203,7 @@ def rodas_dense_coefficients(U, y_old, y_new, F):
             F[r, i] = 0.0
 
 
-@kernel(inline="always")
+@kernel
 def dense_coefficients(K, h, y_old, y_new, F):
     """Fill ``F`` (shape (7, n)) with the DOP853 interpolant of a step; needs K[0:N_STAGES_EXTENDED]."""
     n = y_old.shape[0]
@@ -221,7 +221,7 @@ def dense_coefficients(K, h, y_old, y_new, F):
             F[3 + r, i] = h * acc
 
 
-@kernel(inline="always")
+@kernel
 def interpolate(F, y_old, x, out):
     """Evaluate the dense output at ``x`` = (t - t_old) / h in [0, 1] into ``out``."""
     n = y_old.shape[0]
@@ -236,7 +236,7 @@ def interpolate(F, y_old, x, out):
         out[i] = acc + y_old[i]
 
 
-@kernel(inline="always")
+@kernel
 def event_trial(lo, hi, g_lo, g_hi, bisect):
     """The next point in (lo, hi) at which to evaluate an event with g(lo) = g_lo > 0 >= g(hi) = g_hi.
 
@@ -252,7 +252,7 @@ def event_trial(lo, hi, g_lo, g_hi, bisect):
     return 0.5 * (lo + hi)
 
 
-@kernel(inline="always")
+@kernel
 def rodas_stage_input(U, s, y, out):
     """``out = y + sum_{j < s} RA[s, j] U[j]``: the state at which Rodas5P stage ``s`` evaluates f."""
     for i in range(y.shape[0]):
@@ -262,7 +262,7 @@ def rodas_stage_input(U, s, y, out):
         out[i] = y[i] + acc
 
 
-@kernel(inline="always")
+@kernel
 def rodas_stage_rhs(U, s, h, f, out):
     """``out = f + sum_{j < s} (RC[s, j] / h) U[j]``: right-hand side of stage ``s``'s linear solve."""
     for i in range(f.shape[0]):
@@ -272,7 +272,7 @@ def rodas_stage_rhs(U, s, h, f, out):
         out[i] = f[i] + acc / h
 
 
-@kernel(inline="always")
+@kernel
 def stiffness_ratio(f_a, f_b, y_a, y_b):
     """||f_a - f_b|| / ||y_a - y_b||: Hairer's estimate of |lambda| from two nearby states, 1/s."""
     num = 0.0
@@ -283,7 +283,7 @@ def stiffness_ratio(f_a, f_b, y_a, y_b):
     return np.sqrt(num / den) if den > 0.0 else 0.0
 
 
-@kernel(inline="always")
+@kernel
 def spectral_radius(J, v, w, iterations):
     """Estimate the largest |eigenvalue| of ``J`` by power iteration; ``v``, ``w`` are scratch.
 
@@ -315,7 +315,7 @@ def spectral_radius(J, v, w, iterations):
     return rho
 
 
-@kernel(inline="always")
+@kernel
 def all_finite(y):
     for v in y:
         if not np.isfinite(v):
@@ -323,14 +323,14 @@ def all_finite(y):
     return True
 
 
-@kernel(inline="always")
+@kernel
 def copy_into(src, dst):
     """``dst[:] = src`` for 1-d arrays, as a loop (a slice assignment needs numba's runtime)."""
     for i in range(src.shape[0]):
         dst[i] = src[i]
 
 
-@kernel(inline="always")
+@kernel
 def passive_states(active, n):
     """The states of ``range(n)`` not in ``active``, ascending (int64 array)."""
     is_active = np.zeros(n, dtype=np.bool_)

@@ -45,7 +45,7 @@ def knee_offset(sign_law, width, d1, g, radius):
     return KNEE_SPREAD * math.sqrt(max(g, 0.0) / radius)
 
 
-@kernel(inline="always")
+@kernel
 def knee_stretch(u, thetadot, p):
     """du / dtheta' = 1 + (c / w) sech^2(theta' / w) at ``thetadot`` = :func:`knee_rate` (``u``), rad/s.
 
@@ -59,7 +59,7 @@ def knee_stretch(u, thetadot, p):
     return 1.0 + (c / p[SIGN_WIDTH]) * (1.0 - t * t)
 
 
-@kernel(inline="always")
+@kernel
 def knee_rate(u, p):
     """theta' (rad/s) from its knee coordinate ``u``: the root of theta' + c tanh(theta' / w) = u.
 

@@ -70,7 +70,7 @@ def dynamics(y, p):
     return dynamics_at(y, y[THETADOT], p)
 
 
-@kernel(inline="always")
+@kernel
 def dynamics_at(y, thetadot, p):
     """:func:`dynamics` with theta' given apart from the state.
 
@@ -178,7 +178,7 @@ def dynamics_at(y, thetadot, p):
     return (ddphi, ddth, ddpsi, ddw), velocity, force, power, hold
 
 
-@kernel(inline="always")
+@kernel
 def centre_arm_rate(r, st, ct, w1):
     """(dyg, dzg), m: the theta-derivative of the mass centre seen from P in the frame turned
     back by phi, where the centre sits at (0, R cos(theta) - w1 sin(theta) / 2,
@@ -186,7 +186,7 @@ def centre_arm_rate(r, st, ct, w1):
     return -(r * st + 0.5 * ct * w1), r * ct - 0.5 * st * w1
 
 
-@kernel(inline="always")
+@kernel
 def vertical_reaction(m, g, st, ct, dyg, dzg, dth, dw, ddth, ddw):
     """Fz = m (a_G . e_z + g), N, from theta' (rad/s), w1' (m/s), their rates and
     :func:`centre_arm_rate`: the vertical component of the reaction force on the disk at P."""
@@ -216,9 +216,6 @@ def normal_force(y, dydt, p):
 def rhs(t, y, p, dydt):
     """dy/dt of the integrator state, whose THETADOT slot holds theta''s knee coordinate u
     (:mod:`.coordinates`: u' = theta'' du/dtheta'); ``t`` is unused (autonomous).
-
-    The functions it calls are compiled ``inline="always"``, so that it is one function: 7% less
-    run time on the paper's scene than with calls (:mod:`pipeline.integrate.rk`).
     """
     dth = knee_rate(y[THETADOT], p)
     udot, velocity, _, power, _ = dynamics_at(y, dth, p)

@@ -31,7 +31,7 @@ DEFAULT_WIDTH = 1e-7  # rad/s
 SATURATION = 20.0
 
 
-@kernel(inline="always")
+@kernel
 def smooth_sign(x, width):
     """tanh(x / width): sgn(x) regularised over ``width`` (same units as ``x``).
 

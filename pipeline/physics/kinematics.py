@@ -18,22 +18,22 @@ import numpy as np
 from .._numba_cache import kernel
 
 
-@kernel(inline="always")
+@kernel
 def add(a, b):
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
-@kernel(inline="always")
+@kernel
 def scale(s, a):
     return (s * a[0], s * a[1], s * a[2])
 
 
-@kernel(inline="always")
+@kernel
 def dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@kernel(inline="always")
+@kernel
 def cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 

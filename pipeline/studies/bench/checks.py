@@ -115,8 +115,8 @@ def linearity_check(scene, *, t_ends=(4.0, 8.0, 16.0), repeats=5):
 def _rhs_motion_twice(t, y, p, dydt):
     """:func:`pipeline.physics.rhs` with the dynamics evaluated once more (every extra result
     kept alive, the output unchanged): its extra run time over the real kernel is the
-    in-situ cost of the dynamics times the evaluations. (The dynamics are inlined: an unused
-    result would be optimized away, and with it the work that only it needs.)"""
+    in-situ cost of the dynamics times the evaluations. (Every result is kept: LLVM may inline the
+    dynamics, and an unused result would be optimized away with the work that only it needs.)"""
     udot, velocity, force, power, hold = _dynamics_at(y, physics.knee_rate(y[P.THETADOT], p), p)
     physics.rhs(t, y, p, dydt)
     dydt[P.DISSIPATED] += 0.0 * (sum(udot) + sum(velocity) + sum(force) + power + hold)
