@@ -150,7 +150,6 @@ stages:
         - pipeline/analysis/__init__.py
         - pipeline/analysis/contact.py
         - pipeline/analysis/frequencies.py
-        - pipeline/analysis/measure.py
         - pipeline/analysis/natural.py
         - pipeline/analysis/rise.py
         - pipeline/analysis/spectral.py
@@ -173,7 +172,6 @@ stages:
         - pipeline/scene.py
         - pipeline/schema
         - pipeline/stages/__init__.py
-        - pipeline/stages/analyze.py
         - pipeline/stages/common.py
         - pipeline/stages/report.py
       outs:
@@ -185,7 +183,13 @@ stages:
       - pipeline/__init__.py
       - pipeline/_numba_cache.py
       - pipeline/_sources.py
-      - pipeline/analysis
+      - pipeline/analysis/__init__.py
+      - pipeline/analysis/contact.py
+      - pipeline/analysis/frequencies.py
+      - pipeline/analysis/material.py
+      - pipeline/analysis/natural.py
+      - pipeline/analysis/rise.py
+      - pipeline/analysis/spectral.py
       - pipeline/integrate/__init__.py
       - pipeline/integrate/linalg.py
       - pipeline/integrate/rk.py
@@ -207,13 +211,13 @@ stages:
       - pipeline/scene.py
       - pipeline/schema
       - pipeline/stages/__init__.py
-      - pipeline/stages/analyze.py
       - pipeline/stages/common.py
       - pipeline/stages/compare.py
       - pipeline/stages/index.py
       - pipeline/stages/report.py
     outs:
       - reports/index.html
+      - reports/index.json
       - reports/compare
     metrics:
       - reports/claims.json:

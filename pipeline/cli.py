@@ -7,6 +7,7 @@ interrupted (Ctrl-C), 143 terminated (SIGTERM); either leaves the unfinished sta
 import argparse
 import contextlib
 import math
+import multiprocessing
 import os
 import signal
 import sys
@@ -50,11 +51,10 @@ class Progress:
             self.stream.write("\n")
 
 
-def _simulate_one(ref, out_dir, *, params, fs, overrides, quiet, force=True):
+def _simulate_one(scene, out_dir, *, fs, quiet, force=True):
     """Simulate one scene unless its outputs are up to date; return its output folder."""
-    scene = load_scene(ref, params=params, overrides=overrides)
     out_dir = Path(out_dir or Path("data") / scene.name)
-    if not force and _up_to_date(out_dir, scene, fs):
+    if not force and _simulated(out_dir, scene, fs):
         print(f"{scene.name}: simulate up to date in {out_dir}", file=sys.stderr)
         return out_dir
     progress = None if quiet else Progress(f"simulate {scene.name}")
@@ -71,20 +71,37 @@ def _simulate_one(ref, out_dir, *, params, fs, overrides, quiet, force=True):
     return out_dir
 
 
-def _up_to_date(out_dir, scene, fs):
-    record = read_json(out_dir / RUN)
-    return recorded_digest(out_dir / RUN) == simulation_digest(scene, fs) and intact(out_dir, record)
+# Whether a stage's outputs in a run folder are up to date for ``scene``: its completion mark
+# records the digest of the same inputs, and every file the mark vouches for is intact.
+
+def _simulated(run_dir, scene, fs=None):
+    return recorded_digest(run_dir / RUN) == simulation_digest(scene, fs) and intact(run_dir, read_json(run_dir / RUN))
+
+
+def _analyzed(run_dir, scene):
+    record = read_json(run_dir / RUN)
+    return (isinstance(record, dict) and recorded_digest(run_dir / SUMMARY) == analysis_digest(scene, record)
+            and intact(run_dir, read_json(run_dir / SUMMARY)))
+
+
+def _rendered(run_dir, scene):
+    summary = read_json(run_dir / SUMMARY)
+    return (isinstance(summary, dict) and recorded_digest(run_dir / AUDIO) == render_digest(scene, summary)
+            and intact(run_dir, read_json(run_dir / AUDIO)))
+
+
+def _reported(run_dir, report_dir):
+    from .stages.report import figure_plan, stale_figures
+
+    return not stale_figures(report_dir, figure_plan(run_dir))
 
 
 def _analyze_one(run_dir, *, scene=None, force=True):
     """Analyze one simulate output unless analysis.json records the same inputs."""
     run_dir = Path(run_dir)
-    if not force and scene is not None:
-        record = read_json(run_dir / RUN)
-        if (record is not None and recorded_digest(run_dir / SUMMARY) == analysis_digest(scene, record)
-                and intact(run_dir, read_json(run_dir / SUMMARY))):
-            print(f"{run_dir.name}: analyze up to date in {run_dir}", file=sys.stderr)
-            return
+    if not force and scene is not None and _analyzed(run_dir, scene):
+        print(f"{run_dir.name}: analyze up to date in {run_dir}", file=sys.stderr)
+        return
     summary = stages.run_analyze(run_dir, scene=scene)
     forced, natural = summary.get("forced", {}), summary.get("natural", {})
     skipped = summary.get("skipped", {})
@@ -100,18 +117,16 @@ def _analyze_one(run_dir, *, scene=None, force=True):
 
 
 def cmd_simulate(args):
-    _simulate_one(args.scene, args.output, params=args.params, fs=args.fs, overrides=args.set, quiet=args.quiet)
+    scene = load_scene(args.scene, params=args.params, overrides=args.set)
+    _simulate_one(scene, args.output, fs=args.fs, quiet=args.quiet)
 
 
 def _render_one(run_dir, *, scene=None, quiet=False, force=True):
     """Render one analyzed run unless audio.json records the same inputs."""
     run_dir = Path(run_dir)
-    if not force and scene is not None:
-        summary = read_json(run_dir / SUMMARY)
-        if (summary is not None and recorded_digest(run_dir / AUDIO) == render_digest(scene, summary)
-                and intact(run_dir, read_json(run_dir / AUDIO))):
-            print(f"{run_dir.name}: render up to date in {run_dir}", file=sys.stderr)
-            return
+    if not force and scene is not None and _rendered(run_dir, scene):
+        print(f"{run_dir.name}: render up to date in {run_dir}", file=sys.stderr)
+        return
     progress = None if quiet else Progress(f"render {run_dir.name}", fraction=True)
     audio = stages.run_render(run_dir, scene=scene, progress=progress)
     if progress is not None:
@@ -155,18 +170,34 @@ def cmd_compare(args):
     _print_comparison(stages.run_compare(a, b, out_file), out_file)
 
 
+def _report_one(name, *, data, reports, force=False):
+    """Draw the figures of one scene's report whose inputs changed (all with ``force``)."""
+    result = stages.run_report(Path(data) / name, Path(reports) / name, force=force)
+    drawn, kept = result["drawn"], result["kept"]
+    if drawn:
+        counted = f"{len(drawn)} figure{'s' if len(drawn) > 1 else ''}" + (f" ({len(kept)} up to date)" if kept else "")
+        print(f"{name}: drew {counted} -> {reports}/{name}")
+    else:
+        print(f"{name}: report up to date in {reports}/{name}", file=sys.stderr)
+
+
+def _index(names, *, data, reports, force=False):
+    page, comparisons = stages.run_index(names, data_dir=data, reports_dir=reports, force=force)
+    if comparisons is None:
+        print(f"index up to date in {page}", file=sys.stderr)
+        return
+    for result in comparisons:
+        _print_comparison(result, Path(reports) / "compare")
+    print(f"index -> {page}")
+
+
 def cmd_report(args):
     names = args.scenes or scene_names(args.params)
-    data, reports = Path(args.data), Path(args.output)
     if not args.index_only:
         for name in names:
-            written = stages.run_report(data / name, reports / name)
-            print(f"{name}: {len(written)} figures -> {reports / name}")
+            _report_one(name, data=args.data, reports=args.output)
     if not args.no_index:
-        page, comparisons = stages.run_index(names, data_dir=data, reports_dir=reports)
-        for result in comparisons:
-            _print_comparison(result, reports / "compare")
-        print(f"index -> {page}")
+        _index(names, data=args.data, reports=args.output)
 
 
 def _print_progress(message):
@@ -204,7 +235,7 @@ def cmd_docs(args):
 def cmd_sweep(args):
     from .studies.sweep import run_sweep
 
-    cores = os.cpu_count() or 1
+    cores = available_cores()
     if args.workers and args.workers > cores and not args.oversubscribe:
         raise SceneError("--workers", f"{args.workers} workers on {cores} cores would oversubscribe them",
                          f"give at most {cores}, or add --oversubscribe")
@@ -213,16 +244,49 @@ def cmd_sweep(args):
     print(f"sweep: {len(table.rows)} scenes -> {out}")
 
 
+def _scene_pipeline(scene, *, quiet, force):
+    """Simulate, analyze, render and report one scene, skipping what is up to date."""
+    out_dir = _simulate_one(scene, None, fs=None, quiet=quiet, force=force)
+    _analyze_one(out_dir, scene=scene, force=force)
+    _render_one(out_dir, scene=scene, quiet=quiet, force=force)
+    _report_one(scene.name, data="data", reports="reports", force=force)
+
+
+def _up_to_date(scene):
+    """True when every stage of ``scene`` in data/ and reports/ is up to date (nothing to run)."""
+    run_dir = Path("data") / scene.name
+    return (_simulated(run_dir, scene) and _analyzed(run_dir, scene) and _rendered(run_dir, scene)
+            and _reported(run_dir, Path("reports") / scene.name))
+
+
+def _line_buffered():
+    """A worker's output goes out line by line, as the stages finish (not when the worker exits)."""
+    sys.stdout.reconfigure(line_buffering=True)
+    sys.stderr.reconfigure(line_buffering=True)
+
+
 def cmd_run(args):
     names = args.scenes or scene_names(args.params)
     scenes = [load_scene(name, params=args.params) for name in names]  # validate all before running any
+    pending = []
     for scene in scenes:
-        out_dir = _simulate_one(scene.name, None, params=args.params, fs=None, overrides=(), quiet=args.quiet,
-                                force=args.force)
-        _analyze_one(out_dir, scene=scene, force=args.force)
-        _render_one(out_dir, scene=scene, quiet=args.quiet, force=args.force)
-    cmd_report(argparse.Namespace(scenes=[s.name for s in scenes], params=args.params, data="data",
-                                  output="reports", index_only=False, no_index=False))
+        if args.force or not _up_to_date(scene):
+            pending.append(scene)
+        else:
+            print(f"{scene.name}: up to date in data/{scene.name} and reports/{scene.name}", file=sys.stderr)
+    jobs = min(args.jobs, len(pending))
+    if jobs <= 1:
+        for scene in pending:
+            _scene_pipeline(scene, quiet=args.quiet, force=args.force)
+    else:
+        # Each worker runs whole scenes; the stages' own lines are the progress (no live bars).
+        methods = multiprocessing.get_all_start_methods()
+        context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+        with context.Pool(jobs, initializer=_line_buffered) as pool:  # leaving it terminates the workers
+            options = dict(quiet=True, force=args.force)
+            for result in [pool.apply_async(_scene_pipeline, (scene,), options) for scene in pending]:
+                result.get()
+    _index([scene.name for scene in scenes], data="data", reports="reports", force=args.force)
 
 
 class Parser(argparse.ArgumentParser):
@@ -230,6 +294,14 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message):
         self.exit(2, f"error: {message}; see '{self.prog} --help'\n")
+
+
+def available_cores():
+    """The cores this process may run on (its CPU affinity where the system tells it)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
 
 
 def positive_hz(text):
@@ -330,10 +402,12 @@ def build_parser():
                      help="output JSON (default: reports/compare/<DIR_B name>_vs_<DIR_A name>.json)")
     cmp.set_defaults(func=cmd_compare)
 
-    rep = sub.add_parser("report", help="draw each scene's figures and write reports/index.html",
+    rep = sub.add_parser("report", help="draw each scene's figures and write reports/index.html, where inputs changed",
                          description="Draw the paper's figures, spectrograms, ratio, contact and energy plots of "
                                      "each scene into OUT/<scene>/, compare the scenes that differ only in the "
-                                     "material into OUT/compare/, and write OUT/index.html.")
+                                     "material into OUT/compare/, and write OUT/index.html; a figure or the index "
+                                     "whose inputs are unchanged (OUT/<scene>/figures.json, OUT/index.json) is "
+                                     "left as it is.")
     rep.add_argument("scenes", nargs="*", metavar="SCENE", help="scene names (default: all in the params file)")
     _params_option(rep)
     rep.add_argument("--data", default="data", metavar="DIR", help="where the runs are (default: data)")
@@ -382,12 +456,15 @@ def build_parser():
     sweep.set_defaults(func=cmd_sweep)
 
     run = sub.add_parser("run", help="the whole pipeline on scenes of the params file, skipping up-to-date stages",
-                         description="Simulate, analyze and render each scene (default: all in the params file) into "
-                                     "data/<scene>/, skipping stages whose outputs are up to date, then write the "
-                                     "report (reports/), comparing scenes that differ only in the material.")
+                         description="Simulate, analyze, render and report each scene (default: all in the params "
+                                     "file) into data/<scene>/ and reports/<scene>/, several scenes at once (-j), "
+                                     "skipping every stage and figure whose inputs are unchanged, then write the "
+                                     "index (reports/index.html), comparing scenes that differ only in the material.")
     run.add_argument("scenes", nargs="*", metavar="SCENE", help="scene names (default: all)")
     _params_option(run)
     run.add_argument("--force", action="store_true", help="rerun every stage even when up to date")
+    run.add_argument("-j", "--jobs", type=whole_number(1), default=available_cores(), metavar="N",
+                     help=f"scenes run at once, in worker processes (default: the cores, here {available_cores()})")
     _quiet_option(run)
     run.set_defaults(func=cmd_run)
     return parser

@@ -52,13 +52,28 @@ def test_scene_file_and_default_output_dir(project):
     assert (project / "data" / "mine" / "trajectory.npz").exists()
 
 
-def test_run_skips_up_to_date_scenes(project):
-    first = euler_disk("run", "-q", cwd=project)
+def _stamps(*folders):
+    return {path: path.stat().st_mtime_ns for folder in folders for path in folder.rglob("*") if path.is_file()}
+
+
+def test_run_in_parallel_then_a_rerun_writes_nothing(project):
+    scenes = {"short": SCENE, "soft": {**SCENE, "disk": {**SCENE["disk"], "E": "96.5e9"}}}
+    (project / "params.yaml").write_text(yaml.safe_dump({"scenes": scenes}))
+    first = euler_disk("run", "-q", "-j", "2", cwd=project)
     assert first.returncode == 0, first.stderr
-    stamp = (project / "data" / "short" / "trajectory.npz").stat().st_mtime_ns
+    for name in scenes:  # every stage of both scenes, each worker's lines as they came
+        assert f"{name}: drew " in first.stdout and f"{name}: analyzed " in first.stdout
+    assert "soft vs short (E x 0.5)" in first.stdout and "index -> reports/index.html" in first.stdout
+    stamps = _stamps(project / "data", project / "reports")
+    assert len([path for path in stamps if path.suffix == ".png"]) >= 20
     second = euler_disk("run", "-q", cwd=project)
-    assert second.returncode == 0 and "up to date" in second.stderr
-    assert (project / "data" / "short" / "trajectory.npz").stat().st_mtime_ns == stamp
+    assert second.returncode == 0 and second.stdout == "", second.stderr
+    assert "short: up to date in data/short and reports/short" in second.stderr
+    assert "index up to date in reports/index.html" in second.stderr
+    assert _stamps(project / "data", project / "reports") == stamps          # no figure redrawn, nothing written
+    (project / "reports" / "soft" / "w1.png").unlink()
+    third = euler_disk("run", "-q", cwd=project)
+    assert "soft: drew 1 figure (" in third.stdout and "short: up to date" in third.stderr
 
 
 def test_an_edited_package_source_makes_earlier_runs_stale(monkeypatch):

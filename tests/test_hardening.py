@@ -107,7 +107,7 @@ def test_a_one_sample_run_goes_through_every_stage(tmp_path):
     audio = stages.run_render(run_dir)
     assert audio["files"] == [] and set(audio["skipped"]) == {"physical", "pitch"}
     assert "nothing to hear" in audio["skipped"]["physical"]
-    written = stages.run_report(run_dir, tmp_path / "reports" / "blink")
+    written = stages.run_report(run_dir, tmp_path / "reports" / "blink")["drawn"]
     assert "w1.png" in written and not any(name.startswith("spectrogram") for name in written)
     assert set(summary["skipped"]) == {"forced", "natural", "rise_fit"} and "too short" in summary["skipped"]["natural"]
     assert np.load(run_dir / "trajectory.npz")["t"].size == 1

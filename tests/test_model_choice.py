@@ -9,7 +9,7 @@ from pipeline.model_choice import AUTO_ERROR, choose_model
 from pipeline.scene import SceneError
 from pipeline.simulation import sample_rate
 from pipeline.stages import run_analyze, run_simulate
-from pipeline.stages.analyze import load_run
+from pipeline.stages.common import load_run
 
 from conftest import make_scene
 

@@ -8,7 +8,7 @@ import pytest
 
 from pipeline.simulation import BYTES_PER_SAMPLE, RESIDUAL_BLOCK, RESIDUAL_BLOCK_BYTES, working_memory_mb
 from pipeline.stages import run_analyze, run_simulate
-from pipeline.stages.analyze import load_run
+from pipeline.stages.common import load_run
 from pipeline.stages.simulate import stored
 
 from conftest import make_scene

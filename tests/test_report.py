@@ -7,7 +7,7 @@ import subprocess
 import pytest
 
 from pipeline.stages import run_analyze, run_index, run_report, run_simulate
-from pipeline.stages.report import planned_figures
+from pipeline.stages.report import FIGURES, TRAJECTORY_FIGURES, planned_figures
 
 from conftest import make_scene
 
@@ -82,3 +82,45 @@ def test_a_missing_image_is_reported_broken(project, tmp_path):
     broken.write_text(page.read_text().replace("steel/w1.png", "steel/missing.png"))
     dom = chromium("--dump-dom", broken.as_uri(), user_data_dir=tmp_path / "profile").stdout
     assert 'data-broken="1"' in dom and "steel/missing.png" in dom
+
+
+def test_a_rerun_draws_only_the_figures_whose_inputs_changed(project, tmp_path):
+    root, _ = project
+    data, reports = tmp_path / "data", tmp_path / "reports"
+    shutil.copytree(root / "data", data)
+    shutil.copytree(root / "reports", reports)
+    steel = reports / "steel"
+    planned = [file for file, _ in planned_figures(data / "steel")]
+    assert run_report(data / "steel", steel) == {"drawn": [], "kept": planned}
+    (steel / "w1.png").write_bytes(b"edited")
+    assert run_report(data / "steel", steel)["drawn"] == ["w1.png"]
+    # Other analysis settings: the figures of the trajectory alone stay, those of the analysis are redrawn.
+    run_analyze(data / "steel", scene=make_scene(name="steel", t_end=8.0, mu=[0.25]))
+    again = run_report(data / "steel", steel)
+    assert again["kept"] == [name for name in planned if name in TRAJECTORY_FIGURES] and len(again["kept"]) == 6
+    assert again["drawn"] == [name for name in planned if name not in TRAJECTORY_FIGURES]
+    # A figure the stage drew before and no longer plans is removed; a record naming a path is not followed.
+    record = json.loads((steel / FIGURES).read_text())
+    (steel / "old.png").write_bytes(b"old")
+    (tmp_path / "outside.png").write_bytes(b"keep")
+    record["files"].update({"old.png": "0" * 64, "../outside.png": "0" * 64})
+    (steel / FIGURES).write_text(json.dumps(record))
+    assert run_report(data / "steel", steel)["drawn"] == []
+    assert not (steel / "old.png").exists() and (tmp_path / "outside.png").read_bytes() == b"keep"
+
+
+def test_the_index_is_written_only_when_its_inputs_changed(project, tmp_path):
+    root, _ = project
+    data, reports = tmp_path / "data", tmp_path / "reports"
+    shutil.copytree(root / "data", data)
+    shutil.copytree(root / "reports", reports)
+    page = reports / "index.html"
+    stamp = page.stat().st_mtime_ns
+    assert run_index(["steel", "soft"], data_dir=data, reports_dir=reports) == (page, None)
+    assert page.stat().st_mtime_ns == stamp
+    run_analyze(data / "soft", scene=make_scene(name="soft", disk={"E": 96.5e9}, t_end=8.0, mu=[0.25]))
+    _, comparisons = run_index(["steel", "soft"], data_dir=data, reports_dir=reports)
+    assert [(c["a"], c["b"]) for c in comparisons] == [("steel", "soft")] and page.stat().st_mtime_ns != stamp
+    page.write_text("edited")                                            # a page it did not write is replaced
+    assert run_index(["steel", "soft"], data_dir=data, reports_dir=reports)[1] is not None
+    assert "<section id=" in page.read_text()

@@ -76,6 +76,7 @@ def test_this_package_closures():
     assert "pipeline.physics.friction" in dynamics and "pipeline" in dynamics
     assert not any(name.startswith(("pipeline.report", "pipeline.stages", "pipeline.scene")) for name in dynamics)
     report = _sources.package_closure("pipeline.stages.report")
-    assert {"pipeline.report.figures", "pipeline.stages.analyze", "pipeline.stages.common"} <= report
+    assert {"pipeline.report.figures", "pipeline.stages.common"} <= report  # figures imported where drawn
+    assert "pipeline.stages.analyze" not in report  # the report reads the analysis, it does not run it
     assert "pipeline.report.html" not in report and "pipeline.report.html" in _sources.package_closure(
         "pipeline.stages.index")

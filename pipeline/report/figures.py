@@ -12,6 +12,8 @@ from scipy import signal
 
 WIDE = (9.0, 3.2)
 TALL = (9.0, 4.2)
+#: Columns (segments) a spectrogram computes at most: about the pixels across its axes, twice.
+MAX_COLUMNS = 1200
 
 
 def _axes(title, xlabel, ylabel, size=WIDE):
@@ -60,17 +62,23 @@ def spectrogram(x, fs, *, title, fmax, overlays=(), window_s=None, zoom_hz=None)
     """
     n = x.size
     window = min(int(min(max(window_s or 4.0, 8.0 / fs) * fs, max(n // 8, 16))), n)
-    f, t, power = signal.spectrogram(x, fs=fs, nperseg=window, noverlap=window * 7 // 8,
+    # Segments overlap by 7/8, or less where that would give more columns than a figure shows.
+    hop = max(window // 8, -(-(n - window) // MAX_COLUMNS), 1)
+    f, t, power = signal.spectrogram(x, fs=fs, nperseg=window, noverlap=window - hop,
                                      nfft=max(4 * window, 1024), detrend="linear", scaling="spectrum")
     db = 10 * np.log10(power + 1e-300)
     panels = [(fmax, "full band")] + ([(zoom_hz, "forced band")] if zoom_hz else [])
     fig = Figure(figsize=(9.0, 3.6 * len(panels)), layout="constrained")
     axes = fig.subplots(len(panels), 1, squeeze=False)
+    dt, df = (t[1] - t[0] if t.size > 1 else window / fs), f[1] - f[0]
     for ax, (top_hz, label) in zip(axes[:, 0], panels):
-        keep = f <= top_hz
+        keep = f <= top_hz + df
         top = float(np.max(db[keep])) if keep.any() else 0.0
-        mesh = ax.pcolormesh(t, f[keep], db[keep], shading="auto", vmin=top - 80, vmax=top, cmap="viridis")
-        fig.colorbar(mesh, ax=ax, label="power (dB)")
+        # An image of the uniform grid (cells centred on t and f), resampled to the figure's pixels.
+        image = ax.imshow(db[keep], origin="lower", aspect="auto", interpolation="antialiased",
+                          extent=(t[0] - dt / 2, t[-1] + dt / 2, f[0] - df / 2, f[keep][-1] + df / 2),
+                          vmin=top - 80, vmax=top, cmap="viridis")
+        fig.colorbar(image, ax=ax, label="power (dB)")
         for tt, hz, name, style in overlays:
             ax.plot(tt, hz, style, lw=1.0, ms=3, label=name)
         ax.set(title=f"{title} ({label})", xlabel="t (s)", ylabel="frequency (Hz)", ylim=(0, top_hz))

@@ -10,20 +10,12 @@ from ..model_choice import choose_model
 from ..scene import SceneError, scene_from_dict
 from ..schema.analyses import requested_analyses
 from .common import (
-    PLOT, RUN, SUMMARY, TRACKS, TRAJECTORY, analysis_digest, model_used, prepare_output_dir, read_outputs, stage_params,
-    vouch,
+    PLOT, SUMMARY, TRACKS, TRAJECTORY, analysis_digest, load_run, model_used, prepare_output_dir, stage_params, vouch,
 )
 
 #: Columns of tracks.csv (the DVC plot): frame time and the frequency tracks, s and Hz.
 PLOT_COLUMNS = ("t", "f_forced", "f_forced_err", "psidot_hz", "phidot_hz", "f_wobble_pred", "f_natural",
                 "f_natural_pred", "f_natural_stick_pred")
-
-
-def load_run(run_dir):
-    """``(signals, record)`` of a simulate stage's output folder, the signals as float64 whatever
-    ``solver.precision`` stored; SceneError naming the fix."""
-    record, signals = read_outputs(run_dir, RUN, TRAJECTORY, command=f"euler-disk simulate SCENE -o {run_dir}")
-    return {name: np.asarray(values, dtype=float) for name, values in signals.items()}, record
 
 
 def current_scene(record, scene=None, *, run_dir):
@@ -69,9 +61,9 @@ def run_analyze(run_dir, *, scene=None, out_dir=None):
         out_dir = prepare_output_dir(out_dir or run_dir)
         ran = dataclasses.replace(scene, model=model_used(record))
         result = measure(signals, ran, record["fs_hz"], analyses=analyses)
-        summary = {"scene": scene.name, "input_digest": analysis_digest(scene, record), "stop_reason": record["stop_reason"],
-                   "t_stop_s": record["t_stop_s"], "trajectory_digest": (record.get("files") or {}).get(TRAJECTORY),
-                   **result.summary}
+        summary = {"scene": scene.name, "input_digest": analysis_digest(scene, record),
+                   "stop_reason": record["stop_reason"], "t_stop_s": record["t_stop_s"],
+                   "trajectory_digest": (record.get("files") or {}).get(TRAJECTORY), **result.summary}
         # analysis.json, the completion mark, is written last and vouches for analysis.npz by its digest
         write_npz(out_dir / TRACKS, result.tracks)
         write_csv(out_dir / PLOT, {name: result.tracks[name] for name in PLOT_COLUMNS if name in result.tracks}

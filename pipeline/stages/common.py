@@ -203,6 +203,13 @@ def read_outputs(run_dir, mark, arrays, *, command):
     return record, data
 
 
+def load_run(run_dir):
+    """``(signals, record)`` of a simulate stage's output folder, the signals as float64 whatever
+    ``solver.precision`` stored; SceneError naming the fix."""
+    record, signals = read_outputs(run_dir, RUN, TRAJECTORY, command=f"euler-disk simulate SCENE -o {run_dir}")
+    return {name: np.asarray(values, dtype=float) for name, values in signals.items()}, record
+
+
 def read_run_record(run_dir):
     """``run.json`` of ``run_dir``, or None when there is none; SceneError naming the fix when
     ``trajectory.npz`` is not the file it vouches for (truncated, edited, another run's)."""

@@ -34,9 +34,9 @@ from ..audio.settings import KINDS, audio_settings, settled
 from ..audio.wav import FADE_S, PEAK_DBFS, finish, write_wav
 from ..io import folder_lock, write_json
 from ..scene import SceneError
-from .analyze import current_scene, load_run
+from .analyze import current_scene
 from .common import (
-    AUDIO, AUDIO_DIR, analysis_digest, file_digest, package_version, prepare_output_dir, read_analysis,
+    AUDIO, AUDIO_DIR, analysis_digest, file_digest, load_run, package_version, prepare_output_dir, read_analysis,
     render_digest,
 )
 

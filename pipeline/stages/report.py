@@ -4,21 +4,32 @@ The figures a scene gets are a pure function of its run folder (:func:`planned_f
 so the index page (:mod:`pipeline.stages.index`) can be written from ``data/`` alone and
 links exactly what this stage draws.
 """
+import hashlib
+import json
+import re
 from pathlib import Path
 
 import numpy as np
 
-from ..analysis.frequencies import rigid_nutation_ratio
-from ..analysis.natural import instantaneous_frequency, stick_mask
-from ..io import folder_lock, read_json, write_png
-from ..physics.kinematics import contact_path
-from ..report import figures
-from .analyze import load_run
-from .common import RUN, SUMMARY, TRACKS, prepare_output_dir, read_analysis, read_audio_record
+from ..io import folder_lock, read_json, write_json, write_png
+from .common import (
+    AUDIO, RUN, SUMMARY, TRACKS, code_digest, file_digest, load_run, package_version, prepare_output_dir, read_analysis,
+    read_audio_record, vouch, vouched,
+)
 
 
 #: Samples a spectrogram needs (shorter runs get the time series only).
 MIN_SPECTROGRAM_SAMPLES = 16
+#: The report stage's completion mark in a scene's report folder: each figure's input digest
+#: and the PNG's SHA-256, so that a rerun draws only the figures whose inputs changed.
+FIGURES = "figures.json"
+#: Resolution of the PNGs, dots per inch.
+DPI = 90
+#: The figures drawn from the trajectory alone (``run.json`` vouches for it); the others of
+#: the run folder also read the analysis, and a WAV's spectrogram reads that WAV alone.
+#: The names a figure of this stage has (a figures.json naming anything else is not followed).
+FIGURE_FILE = re.compile(r"[a-zA-Z0-9_]+\.png")
+TRAJECTORY_FIGURES = ("w1.png", "psidot_k.png", "friction.png", "normal.png", "path.png", "energy.png")
 
 
 def planned_figures(run_dir):
@@ -57,6 +68,12 @@ def planned_figures(run_dir):
 
 def _draw(name, s, record, tracks, summary, run_dir):
     """The figure called ``name`` (see :func:`planned_figures`)."""
+    # Imported when a figure is drawn: a report that is up to date loads no plotting or DSP.
+    from ..analysis.frequencies import rigid_nutation_ratio
+    from ..analysis.natural import instantaneous_frequency, stick_mask
+    from ..physics.kinematics import contact_path
+    from ..report import figures
+
     scene = record["scene"]
     disk = scene["disk"]
     t = s["t"]
@@ -140,6 +157,8 @@ def _pm_text(block, key):
 def _wav_spectrogram(name, run_dir):
     import soundfile
 
+    from ..report import figures
+
     audio = read_audio_record(run_dir) or {}
     entry = next(e for e in audio.get("files", []) if f"spectrogram_{Path(e['path']).stem}.png" == name)
     x, rate = soundfile.read(Path(run_dir) / entry["path"], always_2d=True)
@@ -151,8 +170,48 @@ def _wav_spectrogram(name, run_dir):
                                fmax=min(rate / 2, 4000.0), overlays=overlays, window_s=0.05)
 
 
-def run_report(run_dir, out_dir):
-    """Draw every figure of :func:`planned_figures` for ``run_dir`` into ``out_dir``.
+def figure_inputs(run_dir, name):
+    """Digest of what figure ``name`` of ``run_dir`` is drawn from: the report's code, and
+    ``run.json`` (which vouches for the trajectory), ``analysis.json`` (for the tracks) or the
+    WAV's entry in ``audio.json`` (with its SHA-256), as the figure reads them."""
+    run_dir = Path(run_dir)
+    if name.startswith("spectrogram_") and name[len("spectrogram_"):-len(".png")] not in ("w1", "Fz"):
+        audio = read_json(run_dir / AUDIO) or {}
+        inputs = [entry for entry in audio.get("files", [])
+                  if f"spectrogram_{Path(entry['path']).stem}.png" == name]
+    else:
+        marks = (RUN,) if name in TRAJECTORY_FIGURES else (RUN, SUMMARY)
+        inputs = [file_digest(run_dir / mark) for mark in marks]
+    blob = json.dumps({"figure": name, "inputs": inputs, "dpi": DPI, "version": package_version(),
+                       "source": code_digest("report")}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def figure_plan(run_dir):
+    """``{file name: input digest}`` (:func:`figure_inputs`) of every figure of
+    :func:`planned_figures`, in page order."""
+    return {name: figure_inputs(run_dir, name) for name, _ in planned_figures(run_dir)}
+
+
+def stale_figures(out_dir, plan):
+    """The figures of ``plan`` (:func:`figure_plan`) that ``out_dir`` does not hold as drawn from
+    those inputs, by its ``figures.json``: missing, drawn from other inputs, or edited since."""
+    out_dir = Path(out_dir)
+    record = read_json(out_dir / FIGURES)
+    drawn = vouched(record) or {}
+
+    def current(name):
+        try:
+            return record["inputs"][name] == plan[name] and file_digest(out_dir / name) == drawn[name]
+        except (KeyError, TypeError, OSError):
+            return False
+
+    return [name for name in plan if not current(name)]
+
+
+def run_report(run_dir, out_dir, *, force=False):
+    """Draw the figures of :func:`planned_figures` for ``run_dir`` into ``out_dir`` whose
+    inputs (:func:`figure_inputs`) changed since ``out_dir/figures.json`` was written.
 
     Parameters
     ----------
@@ -160,20 +219,30 @@ def run_report(run_dir, out_dir):
         A simulated (and, for the spectral figures, analyzed) run folder.
     out_dir : path-like
         The scene's report folder, e.g. ``reports/<scene>``.
+    force : bool, keyword-only
+        Draw every figure, up to date or not.
 
     Returns
     -------
-    list of str
-        The files written.
+    dict
+        ``drawn`` and ``kept``: the figures drawn now and those already up to date (file names,
+        in page order). A figure the plan no longer holds is removed.
     """
+    run_dir = Path(run_dir)
     s, record = load_run(run_dir)
     tracks = summary = None
-    if (Path(run_dir) / TRACKS).exists():
+    if (run_dir / TRACKS).exists():
         summary, tracks = read_analysis(run_dir, record)
+    read_audio_record(run_dir)  # the WAVs checked against audio.json before any is drawn
     out_dir = prepare_output_dir(out_dir)
-    written = []
     with folder_lock(out_dir):
-        for name, _ in planned_figures(run_dir):
-            write_png(_draw(name, s, record, tracks, summary, run_dir), out_dir / name, dpi=90)
-            written.append(name)
-    return written
+        plan = figure_plan(run_dir)
+        drawn = list(plan) if force else stale_figures(out_dir, plan)
+        for name in drawn:
+            write_png(_draw(name, s, record, tracks, summary, run_dir), out_dir / name, dpi=DPI)
+        before = vouched(read_json(out_dir / FIGURES)) or {}
+        for name in set(before) - set(plan):  # figures this stage drew before, no longer planned
+            if FIGURE_FILE.fullmatch(name):
+                (out_dir / name).unlink(missing_ok=True)
+        write_json(out_dir / FIGURES, vouch({"inputs": plan}, out_dir, *plan))
+    return {"drawn": drawn, "kept": [name for name in plan if name not in drawn]}
