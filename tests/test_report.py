@@ -4,8 +4,10 @@ import re
 import shutil
 import subprocess
 
+import numpy as np
 import pytest
 
+from pipeline.report import figures
 from pipeline.stages import run_analyze, run_index, run_report, run_simulate
 from pipeline.stages.report import FIGURES, TRAJECTORY_FIGURES, planned_figures
 
@@ -84,11 +86,18 @@ def test_a_missing_image_is_reported_broken(project, tmp_path):
     assert 'data-broken="1"' in dom and "steel/missing.png" in dom
 
 
-def test_a_rerun_draws_only_the_figures_whose_inputs_changed(project, tmp_path):
+@pytest.fixture
+def copied(project, tmp_path):
+    """``(data, reports)``: a copy of the project's folders that a test may change."""
     root, _ = project
     data, reports = tmp_path / "data", tmp_path / "reports"
     shutil.copytree(root / "data", data)
     shutil.copytree(root / "reports", reports)
+    return data, reports
+
+
+def test_a_rerun_draws_only_the_figures_whose_inputs_changed(copied, tmp_path):
+    data, reports = copied
     steel = reports / "steel"
     planned = [file for file, _ in planned_figures(data / "steel")]
     assert run_report(data / "steel", steel) == {"drawn": [], "kept": planned}
@@ -109,11 +118,8 @@ def test_a_rerun_draws_only_the_figures_whose_inputs_changed(project, tmp_path):
     assert not (steel / "old.png").exists() and (tmp_path / "outside.png").read_bytes() == b"keep"
 
 
-def test_the_index_is_written_only_when_its_inputs_changed(project, tmp_path):
-    root, _ = project
-    data, reports = tmp_path / "data", tmp_path / "reports"
-    shutil.copytree(root / "data", data)
-    shutil.copytree(root / "reports", reports)
+def test_the_index_is_written_only_when_its_inputs_changed(copied):
+    data, reports = copied
     page = reports / "index.html"
     stamp = page.stat().st_mtime_ns
     assert run_index(["steel", "soft"], data_dir=data, reports_dir=reports) == (page, None)
@@ -124,3 +130,17 @@ def test_the_index_is_written_only_when_its_inputs_changed(project, tmp_path):
     page.write_text("edited")                                            # a page it did not write is replaced
     assert run_index(["steel", "soft"], data_dir=data, reports_dir=reports)[1] is not None
     assert "<section id=" in page.read_text()
+
+
+def test_a_spectrogram_of_a_fast_signal_is_drawn_from_its_decimated_band():
+    """Above fmax nothing is drawn, so the signal is decimated first: a tone just below fmax keeps
+    its power (-3 dB for a unit sine) and one far above it does not alias into the picture."""
+    fs, fmax = 96_000.0, 2_000.0
+    t = np.arange(int(4 * fs)) / fs
+    x = np.sin(2 * np.pi * 1_900.0 * t) + np.sin(2 * np.pi * 4_300.0 * t)  # 4.3 kHz would alias to 752 Hz
+    image = figures.spectrogram(x, fs, title="tone", fmax=fmax).axes[0].images[0]
+    db = image.get_array().max(axis=1)
+    f = np.linspace(*image.get_extent()[2:], db.size)
+    assert f[np.argmax(db)] == pytest.approx(1_900.0, abs=5.0)
+    assert db.max() == pytest.approx(10 * np.log10(0.5), abs=0.5)
+    assert db[(f > 700) & (f < 800)].max() < db.max() - 60

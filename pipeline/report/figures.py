@@ -60,6 +60,9 @@ def spectrogram(x, fs, *, title, fmax, overlays=(), window_s=None, zoom_hz=None)
     zoom_hz : float, optional
         When given, a second panel shows 0 to ``zoom_hz`` (the forced band) in detail.
     """
+    factor = int(fs // (2.5 * fmax))  # the picture shows nothing above fmax: decimate to a rate that holds it
+    if factor >= 2 and x.size >= 64 * factor:
+        x, fs = signal.resample_poly(x, 1, factor), fs / factor
     n = x.size
     window = min(int(min(max(window_s or 4.0, 8.0 / fs) * fs, max(n // 8, 16))), n)
     # Segments overlap by 7/8, or less where that would give more columns than a figure shows.
