@@ -348,7 +348,8 @@ def _study_options(parser, folder):
     or with --quick to ``folder``-quick, so that a smoke test never overwrites the full study."""
     parser.add_argument("-o", "--output", metavar="DIR",
                         help=f"output folder (default: {folder}; {folder}-quick with --quick)")
-    parser.add_argument("--quick", action="store_true", help="a tiny version (seconds), for a smoke test")
+    parser.add_argument("--quick", action="store_true", help="a short version, for a smoke test (bench: the paper's scene at "
+                        "three tolerances, ours and the fastest peers, about a minute)")
     parser.set_defaults(study_folder=folder)
 
 
@@ -422,7 +423,7 @@ def build_parser():
                                      "(RK45, DOP853, Radau, LSODA) and, where numbalsoda is installed (the bench "
                                      "extra), of its compiled LSODA and DOP853, on the same compiled right-hand "
                                      "side, against a tight reference; writes OUT/work_precision.json and .png "
-                                     "(about 25 minutes on 2 cores; --quick about one).")
+                                     "(about 9 minutes on 2 cores; --quick about one).")
     _study_options(ben, "reports/bench")
     ben.add_argument("--repeats", type=whole_number(1), default=5, metavar="N", help="timed runs per point (default 5)")
     ben.set_defaults(func=cmd_bench)

@@ -21,7 +21,8 @@ def quick_bench(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench")
     scene = make_scene("tiny", t_end=0.3, friction={"width": 0.1})
     messages = []
-    result = bench.run_bench(scenes={"tiny": scene}, out_dir=out, quick=True, repeats=1, progress=messages.append)
+    result = bench.run_bench(scenes={"tiny": scene}, out_dir=out, quick=True, methods=bench.METHODS, repeats=1,
+                             progress=messages.append)
     return result, out, messages
 
 
@@ -65,8 +66,9 @@ def test_json_schema_is_complete(quick_bench):
     result, out, messages = quick_bench
     on_disk = json.loads((out / "work_precision.json").read_text())
     assert on_disk["scenes"].keys() == result["scenes"].keys() == {"tiny"}
-    for key in ("machine", "settings", "compile_s", "memory", "linearity", "total_s", "quick"):
+    for key in ("machine", "settings", "compile_s", "memory", "linearity", "total_s", "quick", "main_job"):
         assert key in on_disk, key
+    assert on_disk["main_job"] == {"skipped": "not with --quick"}
     for key in ("numpy", "scipy", "numba", "cpu_count"):
         assert on_disk["machine"][key], key
     assert on_disk["compile_s"]["this_process_s"] >= 0.0
@@ -89,9 +91,10 @@ def test_json_schema_is_complete(quick_bench):
 
     ref = rec["reference"]
     assert ref["rtol"] == bench.REF_RTOL
-    assert ref["error_estimate"] == ref["checks"]["Radau"]["error"]
-    assert 0.0 <= ref["error_estimate"] < 1e-8
-    assert set(ref["checks"]) == {"self_convergence", "DOP853", "Radau"}
+    assert set(ref["checks"]) == {"self_convergence", "DOP853"}  # no Radau check with --quick
+    assert all(check["finished"] for check in ref["checks"].values())
+    assert ref["error_estimate"] == max(check["error"] for check in ref["checks"].values())
+    assert 0.0 <= ref["error_estimate"] < 1e-8 and "scipy DOP853 at rtol 1e-13" in ref["error_estimate_method"]
 
     mem = on_disk["memory"]
     assert {(r["method"], r["part"]) for r in mem["runs"]} == {
@@ -128,13 +131,14 @@ def test_cost_at_error_interpolates_on_the_pareto_front():
     assert bench.cost_at_error(rows, 1e-6) == (None, "not_reached")
 
 
-def test_scenes_are_selected_by_name_and_cut_short_when_quick():
+def test_scenes_are_selected_by_name_and_quick_runs_the_papers_scene_at_full_length():
     scenes = bench.bench_scenes(["smooth", "pseudosteady"], quick=True)
     assert list(scenes) == ["smooth", "pseudosteady"]
-    assert all(s.t_end == bench.QUICK_T_END for s in scenes.values())
-    assert scenes["smooth"].friction.width == 0.1
+    assert scenes["smooth"].friction.width == 0.1 and scenes["smooth"].t_end == 8.0
     full = bench.bench_scenes()
     assert full["nonsteady"].initial.omega == -1.5 and full["nonsteady"].t_end == 16.0
+    quick = bench.bench_scenes(quick=True)
+    assert list(quick) == ["pseudosteady"] and quick["pseudosteady"].t_end == full["pseudosteady"].t_end
     with pytest.raises(ValueError, match="unknown benchmark scene"):
         bench.bench_scenes(["nope"])
 
@@ -199,3 +203,35 @@ def test_a_compiled_peer_says_what_it_cannot_run():
     problem = simulation.disk_problem(exact)
     with pytest.raises(ValueError, match="numbalsoda locates no events"):
         driver.run(problem, steppers.NumbalsodaStepper("lsoda"))
+
+
+def test_the_reference_checks_are_the_independent_runs_that_finish():
+    """scipy's DOP853 (another code of our tableau) where the reference took no implicit step,
+    Radau (another method) where it did; the error estimate is the largest difference over the
+    finished checks."""
+    assert bench.check_methods(0) == bench.check_methods(0, quick=True) == [("DOP853", 1e-13)]
+    assert bench.check_methods(12) == [("Radau", 1e-10)] and bench.check_methods(12, quick=True) == []
+    paper = make_scene("pseudosteady", t_end=0.3)
+    _, info = bench.reference(paper)
+    checks = info["checks"]
+    assert info["implicit_steps"] > 0 and set(checks) == {"self_convergence", "Radau"} and checks["Radau"]["finished"]
+    assert info["error_estimate"] == max(c["error"] for c in checks.values()) < 1e-8
+    assert "scipy Radau at rtol 1e-10" in info["error_estimate_method"]
+
+
+def test_a_peer_that_fails_stops_its_sweep_and_is_timed_once(monkeypatch):
+    """With a wall cap no run can meet, every scipy run fails: three are run, each timed once,
+    and the tighter tolerances are skipped with the reason."""
+    from pipeline.studies.bench import work_precision
+
+    monkeypatch.setattr(work_precision, "SCIPY_RUN_CAP_S", 1e-6)
+    monkeypatch.setattr(steppers, "CLOCK_EVERY", 1)  # the clock read at every evaluation
+    grid = {method: [1e-3, 1e-4, 1e-5, 1e-6, 1e-7] for method in bench.METHODS}
+    record = bench.bench_scene(make_scene("tiny", t_end=0.1, friction={"width": 0.1}), tolerances=grid, repeats=3,
+                               quick=True, methods=("ours", "RK45"))
+    rk45 = record["methods"]["RK45"]
+    assert [r["tolerance"] for r in rk45["rows"]] == [1e-3, 1e-4, 1e-5]
+    assert all(not r["valid"] and r["runs"] == 1 for r in rk45["rows"])
+    assert [s["tolerance"] for s in rk45["skipped"]] == [1e-6, 1e-7]
+    assert "the last 3 tolerances failed" in rk45["skipped"][0]["reason"]
+    assert all(r["valid"] for r in record["methods"]["ours"]["rows"])

@@ -13,10 +13,12 @@ error-vs-evaluations are the SciML-style work-precision diagram.
   then runs the same chain of friction segments: both go through
   :func:`pipeline.integrate.driver.run`, with another stepper).
 * **Reference**: the project's integrator at rtol :data:`REF_RTOL` (1e-13), checked against
-  scipy's Radau (an independent, implicit method) at tight tolerance on the same right-hand
-  side; the largest difference between the two is the reference's error estimate. Two more
-  checks are recorded: the project's own run at rtol 3e-14 (self-convergence) and scipy's
-  DOP853 at 1e-13 (same tableau, independent implementation).
+  its own run at rtol 3e-14 (self-convergence) and, where the reference run took no implicit
+  step, against scipy's DOP853 at 1e-13 (same tableau, independent code), where it took some,
+  against scipy's Radau (an independent, implicit method) at 1e-10 (:func:`check_methods`);
+  the largest difference over the finished checks is the reference's error estimate. A
+  method's tolerances tighter than one whose error is below that estimate are not run: the
+  reference cannot score them; nor are a peer's after :data:`FAILED_IN_A_ROW` failed runs.
 * **Project**: :func:`pipeline.simulation.simulate` with ``solver.rtol`` swept, as the scene
   asks (``ours``: ``solver.method`` auto) and held to DOP853 (``ours_dop853``: what the
   switch to Rodas5P buys, ``speedup_vs_dop853_only``); time =
@@ -55,7 +57,7 @@ error-vs-evaluations are the SciML-style work-precision diagram.
   check against a busy machine; ``machine.load_average_*`` records how busy it was).
 * **Side checks**: ``memory`` (tracemalloc peaks, :func:`memory_check`), ``linearity`` (run
   time against simulated time, :func:`linearity_check`), ``profile`` (motion vs lift-off
-  check vs loop, :func:`kernel_profile`) and ``compile_s`` (:func:`compile_times`).
+  check vs loop, :func:`kernel_profile`) and ``main_job`` and ``compile_s`` (:func:`main_job_times`).
 
 :func:`run_bench` (``run.py``) writes ``work_precision.json`` and ``work_precision.png``; it prints
 nothing itself, messages go to the ``progress`` callback.
@@ -63,25 +65,27 @@ nothing itself, messages go to the ``progress`` callback.
 The package, one job per file: ``plan`` (scenes, methods, tolerance grids, caps), ``runs``
 (the scored runs and the reference), ``scoring`` (errors, Pareto fronts, speed-ups),
 ``timing`` (repeats round-robin, medians), ``work_precision`` (one scene's sweep),
-``checks`` (memory, linearity, profile, compile times), ``plots`` and ``run`` (the entry
+``checks`` (memory, linearity, profile, the main job), ``plots`` and ``run`` (the entry
 point).
 """
-from .checks import compile_times, kernel_profile, linearity_check, machine_info, memory_check
-from .plan import (BENCH_SCENES, COMPILED_METHODS, FULL_TOLERANCES, METHODS, PEER_METHODS, OURS, OURS_EXPLICIT, PROJECT_METHODS, QUICK_T_END,
-                   QUICK_TOLERANCES, REF_RTOL, SCIPY_METHODS, bench_scenes, with_rtol)
+from .checks import kernel_profile, linearity_check, machine_info, main_job_times, memory_check
+from .plan import (BENCH_SCENES, COMPILED_METHODS, FAILED_IN_A_ROW, FULL_TOLERANCES, METHODS, PEER_METHODS, OURS, OURS_EXPLICIT,
+                   PROJECT_METHODS, QUICK_METHODS, QUICK_SCENES, QUICK_T_END, QUICK_TOLERANCES,
+                   REF_RTOL, SCIPY_METHODS, bench_scenes, with_rtol)
 from .plots import plot
 from .run import run_bench, side_lines, summary_lines
-from .runs import first_run_ours, first_run_peer, peer_stepper, peer_unavailable, reference, run_peer
+from .runs import check_methods, first_run_ours, first_run_peer, peer_stepper, peer_unavailable, reference, run_peer
 from .scoring import (ERROR_SIGNALS, MIN_SPAN, TARGETS, cost_at_error, pareto_front, score, signal_errors, speedups,
                       target_key)
 from .timing import Point, run_repeats, set_medians, time_rounds
 from .work_precision import bench_scene
 
 __all__ = [
-    "BENCH_SCENES", "COMPILED_METHODS", "ERROR_SIGNALS", "FULL_TOLERANCES", "METHODS", "MIN_SPAN", "OURS",
-    "OURS_EXPLICIT", "PEER_METHODS", "PROJECT_METHODS", "QUICK_TOLERANCES", "QUICK_T_END", "REF_RTOL",
-    "SCIPY_METHODS", "TARGETS", "Point", "bench_scene", "bench_scenes", "compile_times", "cost_at_error",
-    "first_run_ours", "first_run_peer", "kernel_profile", "linearity_check", "machine_info", "memory_check",
+    "BENCH_SCENES", "COMPILED_METHODS", "ERROR_SIGNALS", "FAILED_IN_A_ROW", "FULL_TOLERANCES", "METHODS", "MIN_SPAN", "OURS",
+    "OURS_EXPLICIT", "PEER_METHODS", "PROJECT_METHODS", "QUICK_METHODS", "QUICK_SCENES", "QUICK_TOLERANCES",
+    "QUICK_T_END", "REF_RTOL", "SCIPY_METHODS", "TARGETS", "Point", "bench_scene", "bench_scenes",
+    "check_methods", "cost_at_error", "first_run_ours", "first_run_peer", "kernel_profile", "linearity_check",
+    "machine_info", "main_job_times", "memory_check",
     "pareto_front", "peer_stepper", "peer_unavailable", "plot", "reference", "run_bench", "run_peer",
     "run_repeats", "score", "set_medians", "side_lines", "signal_errors", "speedups", "summary_lines",
     "target_key", "time_rounds", "with_rtol",

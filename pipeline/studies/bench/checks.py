@@ -6,9 +6,12 @@ import gc
 import json
 import os
 import platform
+import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
+import time
 import tracemalloc
 from pathlib import Path
 
@@ -23,7 +26,7 @@ from ...integrate.steppers import CompiledStepper, ScipyStepper
 from ...physics import parameters as P
 from ...physics.dynamics import dynamics_at as _dynamics_at
 from ...simulation import DISK_BINDINGS, disk_problem, integrate_disk, simulate, trajectory
-from .plan import OURS, bench_scene_data, with_rtol
+from .plan import OURS, with_rtol
 from .runs import first_run_ours
 from .timing import time_rounds
 
@@ -181,43 +184,71 @@ def kernel_profile(scene, *, rtol=None, rounds=7):
     }
 
 
-_COMPILE_SNIPPET = """
-import json, time
-tick = time.perf_counter()
-from pipeline.scene import scene_from_dict
-from pipeline.simulation import simulate
-imported = time.perf_counter() - tick
-scene = scene_from_dict({scene!r}, name="compile")
-tick = time.perf_counter()
-traj = simulate(scene)
-print(json.dumps({{"import_s": imported, "compile_s": traj.stats["compile_s"],
-                  "first_call_s": time.perf_counter() - tick}}))
-"""
+#: Reruns of the main job timed after its cold run (the median is reported).
+MAIN_JOB_RERUNS = 3
 
 
-def compile_times(first_call_s, *, cold=True):
-    """Compile and cache-load times of the kernel.
+def main_job_times(params="params.yaml", *, reruns=MAIN_JOB_RERUNS):
+    """Wall times of the main job, ``euler-disk run``, on the scenes of ``params`` as a new user
+    meets it in a fresh clone: in a new folder with an empty kernel cache (cold: every kernel
+    compiled, every stage run, every figure drawn), then again with nothing changed.
 
-    ``first_call_s`` is what this process paid before its first timed run. With ``cold``,
-    two fresh interpreters measure a compile into an empty cache folder and a load from it.
+    Parameters
+    ----------
+    params : path-like
+        The params file whose scenes run (the project's ``params.yaml``).
+    reruns : int, keyword-only
+        Runs with nothing changed, timed after the cold one (each must write nothing).
+
+    Returns
+    -------
+    dict
+        ``cold_s``, ``rerun_s`` (median) and ``rerun_all_s``, s; ``jobs`` (worker processes),
+        ``scenes``; ``rerun_wrote`` (files the reruns wrote or touched: none is right);
+        ``cold_compile_s`` (the loop's compile in the cold run, as its ``run.json`` records it)
+        and ``cached_load_s`` (its load from the cache, by one more ``simulate``); or ``skipped``
+        with the reason when ``params`` is not there.
+
+    Notes
+    -----
+    The kernel cache is emptied through ``XDG_CACHE_HOME``, not ``NUMBA_CACHE_DIR``, so that
+    librosa's own numba cache (which it keeps with its package, and compiles once per
+    environment: about 30 s on 2 cores) stays as the machine has it.
     """
-    out = {"this_process_s": first_call_s, "cold_compile_s": None, "cached_load_s": None}
-    if not cold:
-        return out
-    scene = dict(bench_scene_data("smooth"), t_end=0.01)
-    code = _COMPILE_SNIPPET.format(scene=scene)
-    with tempfile.TemporaryDirectory(prefix="euler-disk-bench-cache-") as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        for key in ("cold_compile_s", "cached_load_s"):
-            try:
-                res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                                     timeout=600, check=True)
-                rec = json.loads(res.stdout.strip().splitlines()[-1])
-                out[key] = rec["compile_s"]
-                out[key.replace("_s", "_first_call_s")] = rec["first_call_s"]
-            except (subprocess.SubprocessError, ValueError, IndexError) as exc:
-                out[key + "_error"] = str(exc)[:300]
-    return out
+    from ...cli import available_cores
+    from ...scene import scene_names
+
+    params = Path(params)
+    if not params.is_file():
+        return {"skipped": f"no {params} here: run the benchmark from the project's folder"}
+    names = scene_names(params)
+    with tempfile.TemporaryDirectory(prefix="euler-disk-bench-main-") as tmp:
+        tmp = Path(tmp)
+        shutil.copy(params, tmp / "params.yaml")
+        env = {key: value for key, value in os.environ.items() if key != "NUMBA_CACHE_DIR"}
+        env.update(XDG_CACHE_HOME=str(tmp / "cache"), PYTHONWARNINGS="ignore")
+
+        def timed(*args):
+            tick = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "pipeline", *args, "-q"], cwd=tmp, env=env, capture_output=True,
+                           text=True, timeout=1800, check=True)
+            return time.perf_counter() - tick
+
+        def stamps():
+            return {path.relative_to(tmp).as_posix(): path.stat().st_mtime_ns
+                    for folder in ("data", "reports") for path in (tmp / folder).rglob("*")}
+
+        cold = timed("run")
+        compiled = max(json.loads((tmp / "data" / name / "run.json").read_text())["solver"]["compile_s"]
+                       for name in names)
+        before = stamps()
+        again = [timed("run") for _ in range(reruns)]
+        wrote = sorted(name for name in set(before) | set(stamps()) if before.get(name) != stamps().get(name))
+        timed("simulate", names[0], "-o", "load")
+        loaded = json.loads((tmp / "load" / "run.json").read_text())["solver"]["compile_s"]
+    return {"cold_s": cold, "rerun_s": statistics.median(again), "rerun_all_s": again,
+            "jobs": min(available_cores(), len(names)), "scenes": names, "rerun_wrote": wrote,
+            "cold_compile_s": compiled, "cached_load_s": loaded}
 
 
 def machine_info():

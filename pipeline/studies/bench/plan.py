@@ -45,34 +45,31 @@ REF_RTOL = 1e-13            # the project's reference run
 
 SELF_CHECK_RTOL = 3e-14     # its self-convergence check
 
-DOP853_CHECK_RTOL = 1e-13   # scipy DOP853 check (same tableau, independent code)
+DOP853_CHECK_RTOL = 1e-13   # scipy DOP853 check where the motion is not stiff (same tableau, independent code)
 
+RADAU_CHECK_RTOL = 1e-10    # scipy Radau check where it is (independent method; the slowest run of the benchmark)
 
-RADAU_CHECK_RTOL = 1e-11    # scipy Radau check (independent method; the slowest run of the benchmark)
-
-QUICK_RADAU_CHECK_RTOL = 1e-11
+#: A peer's sweep ends after this many failed runs in a row (a stiff knee held by stability, a
+#: step-count limit): its tighter tolerances fail the same way.
+FAILED_IN_A_ROW = 3
 
 
 #: Skip a method's remaining (tighter) tolerances once one of its runs took longer, s.
-SCIPY_CAP_S = 10.0
+SCIPY_CAP_S = 4.0
 
-QUICK_SCIPY_CAP_S = 5.0
-
-
-#: A single scipy run is stopped after this long, s (it reports ``over the wall cap`` and is
+#: A single peer run is stopped after this long, s (it reports ``over the wall cap`` and is
 #: scored on the samples it reached, i.e. invalid): explicit methods on a stiff knee take
 #: minutes to hours at any tolerance (their step is held by stability, not accuracy).
-SCIPY_RUN_CAP_S = 20.0
-
-QUICK_SCIPY_RUN_CAP_S = 10.0
+SCIPY_RUN_CAP_S = 8.0
 
 #: A reference check is stopped after this long, s (it is then recorded as unfinished): Radau's,
-#: the independent one, gets minutes; DOP853's, which shares our tableau, gets what an explicit
-#: method needs where the scene is not stiff (on the stiff knee it takes many minutes at any rtol).
-CHECK_RUN_CAP_S = {"Radau": 300.0, "DOP853": 20.0}
+#: the independent method, gets minutes; DOP853's, run where the motion is not stiff, seconds.
+CHECK_RUN_CAP_S = {"Radau": 150.0, "DOP853": 20.0}
 
-QUICK_CHECK_RUN_CAP_S = {"Radau": 30.0, "DOP853": 10.0}
-
+#: ``bench --quick``: the paper's scene at full length, three tolerances, ours and the fastest
+#: peers (scipy's fastest on the stiff scenes, and the compiled ones), no Radau check, the side
+#: checks on the first QUICK_T_END s.
+QUICK_SCENES = ("pseudosteady",)
 
 QUICK_T_END = 0.5
 
@@ -84,7 +81,7 @@ _HALF_DECADES = [10.0 ** (-k / 2) for k in range(6, 25)]  # 1e-3, 3.2e-4, ..., 1
 #: Tolerance grids of the full run (each method as far as it goes in a bounded time).
 FULL_TOLERANCES = {
     OURS: _HALF_DECADES,
-    OURS_EXPLICIT: [10.0 ** -k for k in (3, 5, 7, 9, 11)],   # what the switch buys: a few points suffice
+    OURS_EXPLICIT: [10.0 ** -k for k in (4, 7, 10)],         # what the switch buys: a few points suffice
     "RK45": [10.0 ** -k for k in range(3, 11)],     # 1e-3 .. 1e-10 (5th order: slow when tight)
     "DOP853": _DECADES,
     "Radau": [10.0 ** -k for k in range(3, 11)],    # 1e-3 .. 1e-10 (slow when tight)
@@ -94,18 +91,20 @@ FULL_TOLERANCES = {
 }
 
 
-QUICK_TOLERANCES = {m: [1e-4, 1e-7, 1e-10] for m in METHODS}
+QUICK_METHODS = (OURS, "LSODA") + COMPILED_METHODS
+
+QUICK_TOLERANCES = {m: [1e-4, 1e-7, 1e-11] for m in METHODS}
 
 
 def bench_scenes(scenes=None, *, quick=False):
     """The scenes to benchmark, as ``{name: Scene}``.
 
-    ``scenes`` may be None (all of :data:`BENCH_SCENES`), a list of names of
-    :data:`BENCH_SCENES` or of :class:`Scene` objects, or a dict of name to a scene dict
-    or :class:`Scene`. With ``quick``, every scene's ``t_end`` is cut to 0.5 s.
+    ``scenes`` may be None (all of :data:`BENCH_SCENES`; :data:`QUICK_SCENES` with ``quick``),
+    a list of names of :data:`BENCH_SCENES` or of :class:`Scene` objects, or a dict of name to
+    a scene dict or :class:`Scene`.
     """
     if scenes is None:
-        scenes = list(BENCH_SCENES)
+        scenes = list(QUICK_SCENES if quick else BENCH_SCENES)
     if isinstance(scenes, dict):
         items = list(scenes.items())
     else:
@@ -119,10 +118,7 @@ def bench_scenes(scenes=None, *, quick=False):
                 raise ValueError(f"scenes: unknown benchmark scene {s!r}; choose from {sorted(BENCH_SCENES)}")
     out = {}
     for name, s in items:
-        scene = s if isinstance(s, Scene) else scene_from_dict(copy.deepcopy(dict(s)), name=name)
-        if quick:
-            scene = dataclasses.replace(scene, t_end=min(scene.t_end, QUICK_T_END))
-        out[name] = scene
+        out[name] = s if isinstance(s, Scene) else scene_from_dict(copy.deepcopy(dict(s)), name=name)
     return out
 
 

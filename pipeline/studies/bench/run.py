@@ -6,10 +6,11 @@ import time
 from pathlib import Path
 
 from ...io import write_json
+from ...report.docs import unreached_reason
 from ...simulation import simulate
-from .checks import compile_times, kernel_profile, linearity_check, load_average, machine_info, memory_check
-from .plan import (CHECK_RUN_CAP_S, FULL_TOLERANCES, METHODS, QUICK_CHECK_RUN_CAP_S, QUICK_SCIPY_CAP_S,
-                   QUICK_SCIPY_RUN_CAP_S, QUICK_TOLERANCES, REF_RTOL, SCIPY_CAP_S, SCIPY_RUN_CAP_S, bench_scenes)
+from .checks import kernel_profile, linearity_check, load_average, machine_info, main_job_times, memory_check
+from .plan import (CHECK_RUN_CAP_S, FAILED_IN_A_ROW, FULL_TOLERANCES, METHODS, QUICK_METHODS, QUICK_T_END, QUICK_TOLERANCES,
+                   REF_RTOL, SCIPY_CAP_S, SCIPY_RUN_CAP_S, bench_scenes)
 from .plots import plot
 from .scoring import ERROR_SIGNALS, MIN_SPAN, TARGETS, target_key
 from .work_precision import bench_scene
@@ -36,8 +37,7 @@ def summary_lines(result):
         for key, ratio in rec["speedup_vs_scipy"].items():
             d = rec["speedup_detail"][key]
             if ratio is None:
-                why = "ours not reached" if d["ours_s"] is None else "no scipy method reached it"
-                parts.append(f"{key}: n/a ({why})")
+                parts.append(f"{key}: n/a ({unreached_reason(d, rec['reference']['error_estimate'], key)})")
             else:
                 flag = "" if d["bound"] is None else f", {d['bound'].split(' (')[0]}"
                 parts.append(f"{key}: {ratio:.1f}x vs {d['fastest_scipy']}{flag}")
@@ -53,11 +53,15 @@ def summary_lines(result):
 
 
 def side_lines(result):
-    """Compile, memory, linearity and profile results, one line each."""
+    """Main job, compile, memory, linearity and profile results, one line each."""
     c, m, lin, prof = result["compile_s"], result["memory"], result["linearity"], result["profile"]
+    job = result["main_job"]
     fmt = lambda v: "n/a" if v is None else f"{v:.2f} s"  # noqa: E731
     mi = m["integration"]
     return [
+        (f"main job (euler-disk run, {len(job['scenes'])} scenes, -j {job['jobs']}): cold {fmt(job['cold_s'])}, "
+         f"rerun with nothing changed {fmt(job['rerun_s'])} ({len(job['rerun_wrote'])} files written)"
+         if "skipped" not in job else f"main job: not measured ({job['skipped']})"),
         f"compile: this process {fmt(c['this_process_s'])}, cold {fmt(c['cold_compile_s'])}, "
         f"cached load {fmt(c['cached_load_s'])}",
         f"memory ({m['scene']}, {m['n_samples']} samples, steps x{mi['steps_ratio_tight_vs_loose']:.2f}): "
@@ -76,25 +80,29 @@ def side_lines(result):
     ]
 
 
-def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=5, quick=False, progress=None):
+def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, methods=None, repeats=5, quick=False,
+              progress=None):
     """Run the work-precision benchmark; write ``work_precision.json`` and ``.png`` into ``out_dir``.
 
     Parameters
     ----------
     scenes : None, list or dict, optional
-        Scenes to run (see :func:`bench_scenes`); default all of :data:`BENCH_SCENES`.
+        Scenes to run (see :func:`bench_scenes`); default all of :data:`BENCH_SCENES`
+        (:data:`QUICK_SCENES` with ``quick``).
     out_dir : str or Path
         Output folder, created if missing.
     tolerances : None, list or dict, optional
         rtol grid for every method (a list) or per method (a dict keyed by ``"ours"`` and
         the scipy method names); default :data:`FULL_TOLERANCES` (:data:`QUICK_TOLERANCES`
         with ``quick``).
+    methods : sequence of str, optional
+        The methods run (default :data:`METHODS`; :data:`QUICK_METHODS` with ``quick``).
     repeats : int
         Timed runs per configuration (the median is reported; slow runs are
         repeated less, see :func:`run_repeats`).
     quick : bool
-        A tiny version for tests: t_end cut to 0.5 s, 3 tolerances, at most 2 repeats,
-        no cold-compile measurement.
+        About a minute: the paper's scene, 3 tolerances, ours and the fastest peers, at most 2
+        repeats, no Radau check, the side checks on the first :data:`QUICK_T_END` s, no main job.
     progress : callable, optional
         Called with one line of text per step of the benchmark and for the summary.
 
@@ -111,6 +119,7 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
     out_dir.mkdir(parents=True, exist_ok=True)
     chosen = bench_scenes(scenes, quick=quick)
     grid = _tolerance_grid(tolerances, quick)
+    methods = tuple(methods or (QUICK_METHODS if quick else METHODS))
 
     first = simulate(dataclasses.replace(next(iter(chosen.values())), t_end=0.01))  # compile or load, untimed
     first_call_s = first.stats["compile_s"]
@@ -120,11 +129,10 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
         "benchmark": "work-precision", "quick": bool(quick), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "machine": machine_info(),
         "settings": {
-            "repeats": repeats, "tolerances": grid, "error_signals": list(ERROR_SIGNALS),
+            "repeats": repeats, "methods": list(methods), "tolerances": grid, "error_signals": list(ERROR_SIGNALS),
             "targets": [target_key(t) for t in TARGETS], "reference_rtol": REF_RTOL,
-            "scipy_cap_s": QUICK_SCIPY_CAP_S if quick else SCIPY_CAP_S,
-            "scipy_run_cap_s": QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S,
-            "check_run_cap_s": QUICK_CHECK_RUN_CAP_S if quick else CHECK_RUN_CAP_S, "min_span": MIN_SPAN,
+            "scipy_cap_s": SCIPY_CAP_S, "scipy_run_cap_s": SCIPY_RUN_CAP_S, "check_run_cap_s": CHECK_RUN_CAP_S,
+            "failed_in_a_row": FAILED_IN_A_ROW, "min_span": MIN_SPAN,
             "error": "per signal max_k |x_k - x_ref,k| / max_k |x_ref,k| over the samples both runs hold; "
                      "the run's error is the max over the signals",
             "seconds": "ours: median of stats['run_s'] (kernel compiled/loaded before); scipy: median wall time "
@@ -150,17 +158,22 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
     }
     for name, scene in chosen.items():
         say(f"{name}: t_end {scene.t_end:g} s")
-        result["scenes"][name] = bench_scene(scene, tolerances=grid, repeats=repeats, quick=quick, progress=progress)
+        result["scenes"][name] = bench_scene(scene, tolerances=grid, repeats=repeats, quick=quick, methods=methods,
+                                             progress=progress)
 
-    mem_scene = chosen.get("smooth") or next(iter(chosen.values()))  # scipy's explicit methods finish there
+    # The side checks: on the smooth scene, where scipy's explicit methods finish (with --quick,
+    # its first QUICK_T_END s), and the profile on the paper's scene.
+    side = {**({} if chosen.get("smooth") else bench_scenes(["smooth"])), **chosen}
+    side = {name: dataclasses.replace(scene, t_end=min(scene.t_end, QUICK_T_END)) if quick else scene
+            for name, scene in side.items()}
+    mem_scene = lin_scene = side["smooth"]
     say("memory check")
     result["memory"] = memory_check(mem_scene)
-    lin_scene = chosen.get("smooth") or next(iter(chosen.values()))
     t_ends = (0.125, 0.25, 0.5) if quick else (4.0, 8.0, 16.0)
     say("linearity check")
     result["linearity"] = linearity_check(lin_scene, t_ends=t_ends, repeats=repeats)
     say("kernel profile")
-    prof_scene = chosen.get("pseudosteady") or next(iter(chosen.values()))
+    prof_scene = side.get("pseudosteady") or next(iter(chosen.values()))
     result["profile"] = kernel_profile(prof_scene, rounds=3 if quick else 7)
     dop = [r for r in result["scenes"][prof_scene.name]["methods"].get("DOP853", {}).get("rows", [])
            if r["tolerance"] == result["profile"]["rtol"]]
@@ -169,8 +182,14 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, repeats=
         prof["scipy_dop853_rhs_evals"] = dop[0]["rhs_evals"]
         prof["scipy_dop853_us_per_step"] = 1e6 * dop[0]["seconds_min"] / max(1, prof["steps"])
         prof["scipy_dop853_ns_per_rhs_eval_total"] = 1e9 * dop[0]["seconds_min"] / max(1, dop[0]["rhs_evals"])
-    say("compile times")
-    result["compile_s"] = compile_times(first_call_s, cold=not quick)
+    if quick:
+        result["main_job"] = {"skipped": "not with --quick"}
+    else:
+        say("main job: euler-disk run, cold and again")
+        result["main_job"] = main_job_times()
+    job = result["main_job"]
+    result["compile_s"] = {"this_process_s": first_call_s, "cold_compile_s": job.get("cold_compile_s"),
+                           "cached_load_s": job.get("cached_load_s")}
     result["total_s"] = time.perf_counter() - started
     result["machine"]["load_average_end"] = load_average()
 

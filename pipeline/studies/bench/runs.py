@@ -8,8 +8,8 @@ import math
 from ...integrate import driver
 from ...integrate.steppers import NumbalsodaStepper, ScipyStepper
 from ...simulation import disk_problem, simulate, trajectory
-from .plan import (CHECK_RUN_CAP_S, COMPILED_METHODS, DOP853_CHECK_RTOL, QUICK_CHECK_RUN_CAP_S, QUICK_RADAU_CHECK_RTOL,
-                   RADAU_CHECK_RTOL, REF_RTOL, SELF_CHECK_RTOL, with_rtol)
+from .plan import (CHECK_RUN_CAP_S, COMPILED_METHODS, DOP853_CHECK_RTOL, RADAU_CHECK_RTOL, REF_RTOL, SELF_CHECK_RTOL,
+                   with_rtol)
 from .scoring import MIN_SPAN, signal_errors
 from .timing import Point
 
@@ -88,39 +88,61 @@ def first_run_peer(scene, method, rtol, *, wall_cap=math.inf):
                  project=False)
 
 
+def check_methods(implicit_steps, *, quick=False):
+    """The independent runs a reference is checked against: ``[(method, rtol)]``.
+
+    ``implicit_steps`` are the reference run's: where it needed none, the motion is not stiff
+    and scipy's DOP853 (our tableau, another code) checks it; where it did, an explicit method
+    is held by stability on the stiff stretches (minutes through Python at any tolerance), and
+    scipy's Radau (another method, implicit) checks it, except with ``quick``.
+    """
+    if implicit_steps == 0:
+        return [("DOP853", DOP853_CHECK_RTOL)]
+    return [] if quick else [("Radau", RADAU_CHECK_RTOL)]
+
+
 def reference(scene, *, quick=False, progress=None):
-    """The scene's reference signals and a record of how far they can be trusted."""
+    """The scene's reference signals and a record of how far they can be trusted.
+
+    ``error_estimate`` is the largest difference from the reference over the finished checks
+    (:func:`check_methods`, and ours at a tighter tolerance): the spread of the methods, each
+    check's own error included.
+    """
     say = progress or (lambda msg: None)
     traj = simulate(with_rtol(scene, REF_RTOL))
     ref = traj.signals
     info = {
         "method": "ours", "rtol": REF_RTOL, "seconds": traj.stats["run_s"], "steps": traj.stats["steps"],
         "rhs_evals": traj.stats["rhs_evaluations"], "t_stop_s": traj.t_stop, "stop_reason": traj.stop_reason,
-        "n_samples": len(ref["t"]),
+        "n_samples": len(ref["t"]), "implicit_steps": traj.stats["implicit_steps"],
     }
     checks = {}
     tight = simulate(with_rtol(scene, SELF_CHECK_RTOL)).signals
     errors, n = signal_errors(tight, ref)
     checks["self_convergence"] = {"method": "ours", "rtol": SELF_CHECK_RTOL, "errors": errors,
-                                  "error": max(errors.values()), "n_compared": n}
-    for method, rtol in (("DOP853", DOP853_CHECK_RTOL),
-                         ("Radau", QUICK_RADAU_CHECK_RTOL if quick else RADAU_CHECK_RTOL)):
-        check = run_peer(scene, method, rtol, wall_cap=(QUICK_CHECK_RUN_CAP_S if quick else CHECK_RUN_CAP_S)[method])
+                                  "error": max(errors.values()), "n_compared": n, "finished": True}
+    for method, rtol in check_methods(traj.stats["implicit_steps"], quick=quick):
+        check = run_peer(scene, method, rtol, wall_cap=CHECK_RUN_CAP_S["Radau" if method == "Radau" else "DOP853"])
         seconds = check.stats["run_s"]
         errors, n = signal_errors(check.signals, ref)
         finished = n >= MIN_SPAN * len(ref["t"])  # a run stopped by its cap compares nothing it did not reach
-        checks[method] = {"method": f"scipy {method}", "rtol": rtol, "errors": errors if finished else None,
+        name = method if method in COMPILED_METHODS else f"scipy {method}"
+        checks[method] = {"method": name, "rtol": rtol, "errors": errors if finished else None,
                           "error": max(errors.values()) if finished else None, "finished": finished,
                           "n_compared": n, "seconds": seconds, "rhs_evals": check.stats["rhs_calls"],
                           "stop_reason": check.stop_reason, "t_stop_s": check.t_stop}
-        say(f"{scene.name}: reference vs scipy {method} (rtol {rtol:g}): "
+        say(f"{scene.name}: reference vs {name} (rtol {rtol:g}): "
             + (f"{max(errors.values()):.2g}" if finished else f"not finished ({check.stop_reason})")
             + f" ({seconds:.1f} s)")
     info["checks"] = checks
-    radau = checks["Radau"]
-    info["error_estimate"] = radau["error"]
-    info["error_estimate_signals"] = radau["errors"]
-    info["error_estimate_method"] = (f"largest relative difference from scipy Radau at rtol {radau['rtol']:g} "
-                                     "(an upper bound: Radau's own error is included)" if radau["finished"] else
-                                     f"none: scipy Radau at rtol {radau['rtol']:g} did not finish ({radau['stop_reason']})")
+    done = {key: c for key, c in checks.items() if c["finished"]}
+    worst = max(done, key=lambda key: done[key]["error"])
+    info["error_estimate"] = done[worst]["error"]
+    info["error_estimate_signals"] = done[worst]["errors"]
+    info["error_estimate_method"] = (
+        "largest relative difference from the reference over " + ", ".join(
+            f"{c['method']} at rtol {c['rtol']:g}" for c in done.values())
+        + f" (the largest: {done[worst]['method']}; an upper bound, each check's own error included)"
+        + "".join(f"; {c['method']} at rtol {c['rtol']:g} did not finish ({c['stop_reason']})"
+                  for c in checks.values() if not c["finished"]))
     return ref, info

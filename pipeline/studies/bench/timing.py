@@ -26,8 +26,11 @@ class Point:
     def planned_runs(self, repeats):
         """Timed runs in all: :func:`run_repeats`; ours' runs of a few ms also until they add
         up to :data:`OURS_MIN_TOTAL_S` (at most :data:`OURS_MAX_RUNS`), because a 5 ms run's
-        median of 5 is at the mercy of the machine."""
+        median of 5 is at the mercy of the machine. A failed run (not ``valid``) is timed once:
+        its time is on no front."""
         first = self.row["seconds_all"][0]
+        if not self.row.get("valid", True):
+            return 1
         n = run_repeats(first, repeats)
         if self.project:
             n = max(n, min(OURS_MAX_RUNS, math.ceil(OURS_MIN_TOTAL_S / max(first, 1e-9))))
@@ -59,9 +62,10 @@ def set_medians(points):
 
 def run_repeats(first_s, repeats):
     """Runs of a configuration whose first run took ``first_s``: all ``repeats`` when fast,
-    3 under 3 s, 1 beyond."""
+    3 under 2 s, 1 beyond (the scipy runs of seconds, tens of times ours: one run's noise moves
+    no speed-up's order)."""
     if first_s < 0.5:
         return max(1, repeats)
-    if first_s < 3.0:
+    if first_s < 2.0:
         return min(max(1, repeats), 3)
     return 1

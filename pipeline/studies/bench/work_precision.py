@@ -1,32 +1,33 @@
 """One scene's work-precision sweep: every method over its tolerances, scored and timed."""
 from ...simulation import sample_rate
-from .plan import (COMPILED_METHODS, METHODS, OURS, OURS_EXPLICIT, PEER_METHODS, PROJECT_METHODS, QUICK_SCIPY_CAP_S,
-                   QUICK_SCIPY_RUN_CAP_S, SCIPY_CAP_S, SCIPY_RUN_CAP_S)
+from .plan import (COMPILED_METHODS, FAILED_IN_A_ROW, METHODS, OURS, OURS_EXPLICIT, PEER_METHODS, PROJECT_METHODS,
+                   SCIPY_CAP_S, SCIPY_RUN_CAP_S)
 from .runs import first_run_ours, first_run_peer, peer_unavailable, reference
 from .scoring import TARGETS, cost_at_error, score, speedups, target_key
 from .timing import set_medians, time_rounds
 
 
-def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
-    """Reference, sweeps and speedups of one scene (the scene's JSON record)."""
+def bench_scene(scene, *, tolerances, repeats, quick, methods=METHODS, progress=None):
+    """Reference, sweeps and speedups of one scene (the scene's JSON record); ``methods`` are
+    the ones run (:data:`pipeline.studies.bench.plan.METHODS` by default), the others recorded
+    as not run."""
     say = progress or (lambda msg: None)
     ref, ref_info = reference(scene, quick=quick, progress=progress)
-    cap = QUICK_SCIPY_CAP_S if quick else SCIPY_CAP_S
-    run_cap = QUICK_SCIPY_RUN_CAP_S if quick else SCIPY_RUN_CAP_S
-    methods, ours_points = {}, []
+    cap, run_cap, floor = SCIPY_CAP_S, SCIPY_RUN_CAP_S, ref_info["error_estimate"]
+    run_methods, methods, ours_points = methods, {}, []
     for method in METHODS:
         kind = ("project" if method in PROJECT_METHODS else
                 "numbalsoda (compiled, the RHS as a C function)" if method in COMPILED_METHODS else
                 "scipy.integrate.solve_ivp")
-        unavailable = peer_unavailable(scene, method)
+        unavailable = peer_unavailable(scene, method) or (None if method in run_methods else "not in this run's methods")
         if unavailable:
             say(f"{scene.name}: {method} not run: {unavailable}")
             methods[method] = {"kind": kind, "rows": [], "skipped": [], "unavailable": unavailable}
             continue
-        points, skipped, slow = [], [], None
+        points, skipped, ended, failed = [], [], None, 0
         for rtol in tolerances[method]:
-            if slow is not None:
-                skipped.append({"tolerance": rtol, "reason": f"previous tolerance took {slow:.1f} s > {cap:g} s"})
+            if ended is not None:  # the sweep's tighter tolerances cannot tell more
+                skipped.append({"tolerance": rtol, "reason": ended})
                 continue
             if method in PROJECT_METHODS:
                 pt = first_run_ours(scene, rtol, method=PROJECT_METHODS[method])
@@ -34,8 +35,14 @@ def bench_scene(scene, *, tolerances, repeats, quick, progress=None):
                 pt = first_run_peer(scene, method, rtol, wall_cap=run_cap)
             row = score(pt.row, pt.signals, ref)
             pt.signals = None  # scored: the timing rounds need only the row
-            if row["seconds_all"][0] > cap:
-                slow = row["seconds_all"][0]
+            failed = 0 if row["valid"] else failed + 1
+            if method not in PROJECT_METHODS and row["seconds_all"][0] > cap:  # ours' few points all run
+                ended = f"previous tolerance took {row['seconds_all'][0]:.1f} s > {cap:g} s"
+            elif method not in PROJECT_METHODS and failed >= FAILED_IN_A_ROW:
+                ended = f"the last {failed} tolerances failed ({row['stop_reason']})"
+            elif row["valid"] and floor is not None and row["error"] < floor:  # tighter runs cannot be scored
+                ended = (f"a looser tolerance's error ({row['error']:.1e}) is already below the reference's "
+                         f"error estimate ({floor:.1e})")
             points.append(pt)
             say(f"{scene.name}: {method:6s} rtol {rtol:.1e}: error {row['error']:.2e}, {row['seconds_all'][0]:.4f} s "
                 f"(first run), {row['rhs_evals']} RHS evaluations"
