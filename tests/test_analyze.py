@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.analysis.frequencies import forced_tracks, ratio_by_theta, rigid_nutation_ratio, window_mean
-from pipeline.analysis.natural import ESTIMATORS, natural_summary, natural_track, stick_mask
+from pipeline.analysis.natural import ESTIMATORS, natural_summary, natural_track, stick_mask, w1_resolution
 from pipeline.analysis.measure import ANALYSES, measure
 from pipeline.scene import SceneError
 from pipeline.stages import run_analyze, run_simulate
@@ -84,6 +84,33 @@ def test_natural_frequency_is_measured_per_phase_and_the_error_covers_the_estima
     # Over the whole run the estimators disagree (the tone jumps): the error says so.
     values = [out["estimators"][name] for name in ESTIMATORS if out["estimators"][name] is not None]
     assert out["hz_err"] >= 0.5 * (max(values) - min(values)) > 1.0
+
+
+def test_a_mode_that_rings_within_the_integrations_resolution_is_not_measured():
+    """The same 1e-6 m ringing is measured when the run resolves w1 to 1e-12 m, and refused with
+    the reason when its resolution is 2e-7 m (10 x that is above it): then it is the integrator's error, not the disk."""
+    s, stuck = stick_slip_signal(stick_s=0.3)
+    stick = stick_mask(s["thetadot"], sign_law="smooth", width=1e-7, d1=30.0)
+    references = {"rim_held_hz": 50.0, "free_hz": 100.0, "rolling_hz": 80.0}
+    track = natural_track(s, FS, (40.0, 120.0))
+
+    def summary(resolution_m):
+        return natural_summary(s, FS, track, stick=stick, references=references,
+                               predicted={"slip": 80.0, "stick": 50.0}, resolution_m=resolution_m)
+
+    fine, coarse = summary(1e-12), summary(2e-7)
+    assert fine["slip_hz"] == pytest.approx(80.0, abs=0.3) and fine["stick_hz"] == pytest.approx(50.0, abs=0.3)
+    assert fine["hz"] is not None
+    for phase in ("slip", "stick"):
+        assert coarse[f"{phase}_hz"] is None and coarse[f"{phase}_hz_err"] is None
+        assert "does not ring above the integration's resolution" in coarse[f"{phase}_reason"]
+    assert coarse["hz"] is None and "(2e-07 m)" in coarse["reason"]
+
+
+def test_the_resolution_on_w1_is_its_atol_and_rtol_times_its_peak():
+    solver = {"rtol": 1e-10, "atol": [0.0] * 11}
+    solver["atol"][5] = 3e-19  # w1's slot in the state
+    assert w1_resolution(np.array([1e-9, -4e-9, 2e-9]), solver) == pytest.approx(3e-19 + 4e-19)
 
 
 def test_a_stick_too_short_to_measure_is_null_with_its_reason():

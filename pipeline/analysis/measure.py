@@ -41,7 +41,7 @@ def _ratios(hz, reference, label):
             f"ratio_{label}_p95": stats["p95"], f"correlation_{label}": stats["correlation"]}
 
 
-def measure(s, scene, fs, *, analyses=ANALYSES):
+def measure(s, scene, fs, *, analyses=ANALYSES, resolution_m=0.0):
     """Measure the forced and natural frequencies, contact diagnostics and the rise fit.
 
     Parameters
@@ -54,6 +54,9 @@ def measure(s, scene, fs, *, analyses=ANALYSES):
         Sample rate of ``s``, Hz.
     analyses : sequence of str, keyword-only
         Subset of :data:`ANALYSES`.
+    resolution_m : float, keyword-only
+        The integration's resolution on w1, m (:func:`pipeline.analysis.natural.w1_resolution`):
+        the natural frequency is measured only where the mode rings well above it.
 
     Returns
     -------
@@ -137,7 +140,9 @@ def measure(s, scene, fs, *, analyses=ANALYSES):
                      "stick": _median(tracks["f_natural_stick_pred"]) if "f_natural_stick_pred" in tracks else None}
         tracker = summary_of_track(tracks["f_natural"], tracks["f_natural_err"])
         summary["natural"] = {
-            **natural_summary(s, fs, track, stick=stick, references=references, predicted=predicted),
+            **natural_summary(s, fs, track, stick=stick, references=references, predicted=predicted,
+                              resolution_m=resolution_m),
+            "resolution_m": resolution_m,
             "predicted_hz": predicted["slip"],
             "spread_hz": tracker["spread_hz"],
             "frames": tracker["frames"],

@@ -24,7 +24,11 @@ Estimators
       of a phase, median.
 
     A phase is measured on its spans that hold ``MIN_CYCLES`` cycles of its frequency after
-    one cycle is cut from each end (the band-pass filter's memory). Each estimate is the
+    one cycle is cut from each end (the band-pass filter's memory), and only where the mode
+    rings above the integration's resolution on w1: a ringing of ``RESOLVED_FACTOR`` x (w1's
+    atol + rtol max|w1|) or less is the integrator's error, not the disk's motion (a stiff
+    disk whose mode the run never excites rings at round-off, and every estimator then reads
+    a different frequency out of noise). Each estimate is the
     median of the estimators; its 1-sigma error is the tracker's median per-frame error and
     half the estimators' range in quadrature. A phase without such a span, or measured by
     fewer than two estimators (one method alone cannot bound its error), gets ``null`` and a
@@ -36,6 +40,7 @@ import numpy as np
 from scipy import signal
 
 from . import spectral
+from ..physics import parameters as P
 from ..physics.friction import EXACT, SIGN_LAWS
 from .frequencies import window_mean
 
@@ -56,7 +61,20 @@ AMPLITUDE_GATE = 0.5
 #: Window of the FFT estimator over the whole run, s.
 FFT_WINDOW_S = 2.0
 
+#: The band's envelope must exceed this many times the integration's resolution on w1 for at
+#: least RINGING_SHARE of a phase's samples.
+RESOLVED_FACTOR, RINGING_SHARE = 10.0, 0.1
+
 ESTIMATORS = ("tracker", "instantaneous", "phase_advance", "fft")
+
+
+def w1_resolution(w1, solver):
+    """The integration's resolution on w1, m: its atol plus rtol x max|w1|.
+
+    ``solver`` is the run's record of it (``run.json``'s ``solver``: ``rtol`` and the
+    per-state ``atol``, the integrator's error control per step).
+    """
+    return float(solver["atol"][P.W1] + solver["rtol"] * (np.max(np.abs(w1)) if np.size(w1) else 0.0))
 
 
 def natural_track(s, fs, band_hz):
@@ -144,12 +162,12 @@ def instantaneous_frequency(t, w1, fs, centre_hz, where):
     hz : ndarray, shape (n,)
         The derivative of the band's phase over 2 pi, Hz, on the samples of ``where`` whose
         envelope is at least ``AMPLITUDE_GATE`` x its median over ``where``; NaN elsewhere.
-    phase : ndarray, shape (n,)
-        The band's unwrapped phase, rad.
+    phase, amplitude : ndarray, shape (n,)
+        The band's unwrapped phase (rad) and envelope (m).
     """
     phase, amplitude = band_phase(w1, fs, centre_hz)
     clear = where & (amplitude >= AMPLITUDE_GATE * np.median(amplitude[where]))
-    return np.where(clear, np.gradient(phase, t) / (2 * np.pi), np.nan), phase
+    return np.where(clear, np.gradient(phase, t) / (2 * np.pi), np.nan), phase, amplitude
 
 
 def _fft_peak(x, fs, lo_hz, hi_hz):
@@ -189,7 +207,7 @@ def _phase_track(w1, fs, centre_hz):
                                     fmax=min(centre_hz * (1 + NATURAL_REFINE), 0.45 * fs))
 
 
-def phase_estimates(s, fs, in_phase, centre_hz, *, track=None, whole_run=False):
+def phase_estimates(s, fs, in_phase, centre_hz, *, track=None, whole_run=False, resolution_m=0.0):
     """The estimators of :data:`ESTIMATORS` over the samples ``in_phase``, Hz.
 
     Parameters
@@ -209,6 +227,9 @@ def phase_estimates(s, fs, in_phase, centre_hz, *, track=None, whole_run=False):
     whole_run : bool, keyword-only
         Measure over the whole run: the FFT takes ``FFT_WINDOW_S`` windows instead of the
         phase's spans.
+    resolution_m : float, keyword-only
+        The integration's resolution on w1, m (its atol + rtol max|w1|): a phase whose band
+        rings at no more than :data:`RESOLVED_FACTOR` times it is not measured.
 
     Returns
     -------
@@ -241,7 +262,13 @@ def phase_estimates(s, fs, in_phase, centre_hz, *, track=None, whole_run=False):
     use = np.zeros(t.size, dtype=bool)
     for a, b in usable:
         use[a:b] = True
-    instantaneous, phase = instantaneous_frequency(t, w1, fs, centre_hz, use)
+    instantaneous, phase, amplitude = instantaneous_frequency(t, w1, fs, centre_hz, use)
+    ringing = float(np.quantile(amplitude[use], 1.0 - RINGING_SHARE))
+    if ringing <= RESOLVED_FACTOR * resolution_m:
+        return nothing, None, 0.0, (f"the mode does not ring above the integration's resolution: its band's "
+                                    f"envelope is {ringing:.2g} m or less for {100 * (1 - RINGING_SHARE):g} % of "
+                                    f"the phase, within {RESOLVED_FACTOR:g} x the resolution on w1 "
+                                    f"({resolution_m:.2g} m); the run does not excite it")
     if whole_run:
         n = min(int(FFT_WINDOW_S * fs), t.size)
         peaks = [_fft_peak(w1[i:i + n], fs, lo, hi) for i in range(0, t.size - n + 1, n // 2)]
@@ -269,7 +296,7 @@ def phase_estimates(s, fs, in_phase, centre_hz, *, track=None, whole_run=False):
     return values, frame_err, sum(b - a for a, b in usable) / fs, reason
 
 
-def natural_summary(s, fs, track, *, stick, references, predicted):
+def natural_summary(s, fs, track, *, stick, references, predicted, resolution_m=0.0):
     """The bending mode's frequency overall, while theta' slips and while it sticks.
 
     Parameters
@@ -289,6 +316,8 @@ def natural_summary(s, fs, track, *, stick, references, predicted):
         ``slip`` and ``stick``: the linearized bending frequencies with theta' free and
         with theta held, medians over the run, Hz (None where undefined); each phase is
         measured around its own (slip: the rolling reference without one).
+    resolution_m : float, keyword-only
+        The integration's resolution on w1, m (:func:`phase_estimates`).
 
     Returns
     -------
@@ -301,7 +330,8 @@ def natural_summary(s, fs, track, *, stick, references, predicted):
     good = np.isfinite(track.hz)
     centre = float(np.median(track.hz[good])) if good.any() else references["rolling_hz"]
     everything = np.ones(s["t"].size, dtype=bool)
-    overall, overall_err, _, reason = phase_estimates(s, fs, everything, centre, track=track, whole_run=True)
+    overall, overall_err, _, reason = phase_estimates(s, fs, everything, centre, track=track, whole_run=True,
+                                                           resolution_m=resolution_m)
     hz, hz_err = _combine(overall, overall_err)
     out = {"hz": hz, "hz_err": hz_err, "estimators": overall, "stick_fraction": float(np.mean(stick))}
     if hz is None:
@@ -314,7 +344,7 @@ def natural_summary(s, fs, track, *, stick, references, predicted):
         elif centre_hz is None:
             values, err, used_s, reason = {e: None for e in ESTIMATORS}, None, 0.0, "nothing predicts where to look"
         else:
-            values, err, used_s, reason = phase_estimates(s, fs, mask, centre_hz)
+            values, err, used_s, reason = phase_estimates(s, fs, mask, centre_hz, resolution_m=resolution_m)
         out[f"{name}_hz"], out[f"{name}_hz_err"] = _combine(values, err)
         out[f"{name}_estimators"] = values
         out[f"{name}_measured_s"] = used_s

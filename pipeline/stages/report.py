@@ -132,7 +132,7 @@ def _draw(name, s, record, tracks, summary, run_dir):
         for phase, where, centre in (("slipping", ~stick, natural["slip_predicted_hz"] or natural["rolling_hz"]),
                                      ("stuck", stick, natural["stick_predicted_hz"])):
             if centre is not None and where.any():
-                hz, _ = instantaneous_frequency(t, s["w1"], fs, centre, where)
+                hz, *_ = instantaneous_frequency(t, s["w1"], fs, centre, where)
                 traces.append((f"{phase}: band-passed around {centre:.4g} Hz", hz))
         return figures.natural_phases(
             t, traces, stick,
