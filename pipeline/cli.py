@@ -499,7 +499,14 @@ def main(argv=None):
     _numba_cache.prune(_numba_cache.cache_root())  # kernels' cache folders beyond the most recently used
     with warnings.catch_warnings(), _sigterm_unwinds():
         warnings.simplefilter("always")
-        warnings.showwarning = lambda message, *_, **__: print(f"warning: {message}", file=sys.stderr)
+        shown = set()  # a scene is validated again at every stage: each warning is said once
+
+        def show(message, *_, **__):
+            if str(message) not in shown:
+                shown.add(str(message))
+                print(f"warning: {message}", file=sys.stderr)
+
+        warnings.showwarning = show
         try:
             code = args.func(args)
         except (SceneError, OutputError) as exc:
