@@ -2,7 +2,11 @@
 
 The bending mode w1 costs a stiff frequency in the integration. It is needed where the scene
 asks for it: the natural-frequency analysis measures it, and the contact diagnostics read the
-normal force, which carries its ringing (:data:`BENDING_READERS`). Otherwise the quasistatic model (the
+normal force, which carries its ringing (:data:`BENDING_READERS`), when the scene's ``analysis:``
+list names them. A scene that leaves ``analysis:`` out gets every analysis its model answers:
+the bending mode is then kept only where the quasistatic model's bound fails (the paper's disk),
+not for a disk whose mode lies hundreds of times above its wobble (a real 75 mm disk: 19 kHz
+against 30 Hz, where resolving it takes 500 kHz samples). Otherwise the quasistatic model (the
 rigid disk's motion, w1 at its static equilibrium under the contact force) answers the rest: its
 error on theta and phi' scales as (f_wobble / f_bending)^2, the square of the ratio of the forced
 frequency to the bending mode's, with a factor of 1.3-1.45 (the stress study's stiffness section:
@@ -47,7 +51,8 @@ def choose_model(scene):
     if scene.model != "auto":
         return {"requested": scene.model, "used": scene.model, "reason": "requested by the scene"}
     choice = {"requested": "auto"}
-    asked = [BENDING_READERS[a] for a in requested_analyses(scene) if a in BENDING_READERS]
+    named = requested_analyses(scene) if scene.analysis is not None else ()  # None: the defaults, not a request
+    asked = [BENDING_READERS[a] for a in named if a in BENDING_READERS]
     if asked:
         return {**choice, "used": "flexible", "reason": f"{' and '.join(asked)} asked for: it reads the bending mode"}
     theta = math.radians(scene.solver.theta_min_deg)
@@ -69,7 +74,9 @@ def choose_model(scene):
                f"quasistatic model's error on theta and phi' is at most about {ERROR_FACTOR:g} (f_wobble / "
                f"f_bending)^2 = {error:.1e}")
     if error <= AUTO_ERROR:
-        return {**choice, "used": "quasistatic", "reason": f"{verdict}, within {AUTO_ERROR:g}"}
+        unasked = ("; the natural-frequency analysis and the contact diagnostics' ringing are kept where the "
+                   "scene's analysis: list names them" if scene.analysis is None else "")
+        return {**choice, "used": "quasistatic", "reason": f"{verdict}, within {AUTO_ERROR:g}{unasked}"}
     return {**choice, "used": "flexible", "reason": f"{verdict}, above {AUTO_ERROR:g}"}
 
 

@@ -218,10 +218,15 @@ def test_missing_run_names_the_fix(tmp_path):
 
 
 def test_unknown_analysis_is_refused(tmp_path):
-    run_simulate(make_scene(t_end=0.1, analysis=["forced", "spectrum"]), tmp_path, fs=500.0)
+    bad = {"t_end": 0.1, "analysis": ["forced", "spectrum"]}
+    run_simulate(make_scene(model="flexible", **bad), tmp_path / "flexible", fs=500.0)
     with pytest.raises(SceneError, match="unknown analysis 'spectrum'"):
-        run_analyze(tmp_path)
-    assert not (tmp_path / "analysis.json").exists()
+        run_analyze(tmp_path / "flexible")
+    assert not (tmp_path / "flexible" / "analysis.json").exists()
+    # With model: auto the choice of the model reads the list: the simulate stage refuses it.
+    with pytest.raises(SceneError, match="unknown analysis 'spectrum'"):
+        run_simulate(make_scene(model="auto", **bad), tmp_path / "auto", fs=500.0)
+    assert not (tmp_path / "auto" / "trajectory.npz").exists()
 
 
 def test_rigid_model_says_it_has_no_natural_frequency():

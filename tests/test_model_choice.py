@@ -1,12 +1,13 @@
 """model: auto runs the cheapest model whose answers on what the scene asks for stay within the
 stated bound, and says which model ran and why."""
 import json
+import warnings
 
 import numpy as np
 import pytest
 
 from pipeline.model_choice import AUTO_ERROR, choose_model
-from pipeline.scene import SceneError
+from pipeline.scene import SceneError, scene_from_dict
 from pipeline.simulation import sample_rate
 from pipeline.stages import run_analyze, run_simulate
 from pipeline.stages.common import load_run
@@ -79,3 +80,55 @@ def test_the_run_record_says_which_model_ran_and_a_choice_that_flips_is_stale(st
     asks_natural = make_scene("stiff", model="auto", disk=STIFF, t_end=8.0)  # now flexible: another trajectory
     with pytest.raises(SceneError, match="simulated with other settings"):
         run_analyze(out, scene=asks_natural)
+
+
+#: Real disks at the defaults (``analysis:`` left out): a 75 mm, 12.7 mm thick steel disk like the
+#: Euler's Disk toy, and a 24 mm, 1.75 mm cupronickel coin (E 140 GPa, rho 8900 kg/m^3), each with
+#: constant moments of a few per mille of m g R so that it spins for the whole run.
+REAL_DISKS = {
+    "toy": {"disk": {"E": 200e9, "rho": 7860, "nu": 0.30, "R": 0.0375, "c": 0.0127},
+            "dissipation": {"d": [4e-4, 4e-5, 0], "beta": 100}},
+    "coin": {"disk": {"E": 140e9, "rho": 8900, "nu": 0.34, "R": 0.012, "c": 0.00175},
+             "dissipation": {"d": [1e-6, 1e-7, 0], "beta": 1}},
+}
+
+
+def real_disk(name, **changes):
+    data = {**REAL_DISKS[name], "initial": {"kind": "pseudosteady", "theta_deg": 20}, "t_end": 100.0, **changes}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the toy is a thick disk: the thin-plate warning
+        return scene_from_dict(data, name=name)
+
+
+@pytest.mark.parametrize("name", sorted(REAL_DISKS))
+def test_a_real_disk_at_the_defaults_runs_quasistatic_and_writes_little(name, tmp_path):
+    """100 s at the defaults: the bending mode lies hundreds of times above the wobble, so auto runs
+    quasistatic at 20 samples per wobble period (the flexible model would store 500 kHz: 20 GB);
+    the forced frequency still meets the deformable disk's predicted wobble."""
+    scene = real_disk(name)
+    choice = choose_model(scene)
+    assert choice["used"] == "quasistatic" and choice["bending_hz"] > 300 * choice["wobble_hz"]
+    assert "kept where the scene's analysis: list names them" in choice["reason"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        record = run_simulate(scene, tmp_path)
+        summary = run_analyze(tmp_path)
+    assert record["fs_hz"] <= 2000.0 and record["t_stop_s"] == pytest.approx(100.0, abs=1e-3)
+    assert (tmp_path / "trajectory.npz").stat().st_size < 30e6
+    assert "list natural in analysis:" in summary["skipped"]["natural"]
+    assert summary["forced"]["ratio_wobble_pred_median"] == pytest.approx(1.0, abs=0.01)
+    assert set(summary["analyses"]) == {"forced", "natural", "contact", "rise_fit"} and "contact" in summary
+
+
+def test_the_real_disk_reports_what_its_flexible_run_reports(tmp_path):
+    """The toy's first 2 s at the defaults against the flexible model sampled at 20 kHz: the same
+    forced frequency, to the quasistatic bound."""
+    runs = {}
+    for model, analysis in (("auto", None), ("flexible", ["forced"])):
+        scene = real_disk("toy", model=model, analysis=analysis, t_end=2.0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            run_simulate(scene, tmp_path / model, fs=None if model == "auto" else 20_000.0)
+            runs[model] = run_analyze(tmp_path / model)["forced"]
+    for key in ("ratio_psidot_median", "ratio_psidot_p5", "ratio_psidot_p95", "ratio_wobble_pred_median"):
+        assert runs["auto"][key] == pytest.approx(runs["flexible"][key], rel=1e-3), key

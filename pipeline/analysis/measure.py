@@ -2,11 +2,13 @@
 
 :func:`measure` is pure: signals and scene in, a JSON-ready summary and the tracks out.
 """
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import physics
+from ..model_choice import with_model
 from ..schema.analyses import ANALYSES
 from ..physics import linearize
 from .spectral import ratio_statistics
@@ -49,7 +51,7 @@ def measure(s, scene, fs, *, analyses=ANALYSES, resolution_m=0.0):
     s : mapping of str to ndarray
         Trajectory signals as written by the simulate stage.
     scene : pipeline.scene.Scene
-        The scene that produced them.
+        The scene that produced them (``model: auto`` is resolved as the simulation resolved it).
     fs : float
         Sample rate of ``s``, Hz.
     analyses : sequence of str, keyword-only
@@ -62,13 +64,17 @@ def measure(s, scene, fs, *, analyses=ANALYSES, resolution_m=0.0):
     -------
     Analysis
     """
-    p = physics.parameter_vector(scene)
+    if scene.model == "auto":  # the model auto ran it with
+        scene, _ = with_model(scene)
+    # The predictions linearize the deformable disk: the quasistatic model follows it to
+    # (f_wobble / f_bending)^2 and has no w1 dynamics of its own to linearize.
+    p = physics.parameter_vector(dataclasses.replace(scene, model="flexible") if scene.model == "quasistatic" else scene)
     references = linearize.reference_frequencies(p)
     summary = {"analyses": list(analyses), "skipped": {}}
     tracks = {}
     if scene.model != "flexible" and "natural" in analyses:
-        summary["skipped"]["natural"] = (f"model '{scene.model}' has no bending mode to measure; "
-                                         f"use model: flexible")
+        summary["skipped"]["natural"] = (f"model '{scene.model}' has no bending mode to measure; use model: "
+                                         f"flexible (or, with model: auto, list natural in analysis:)")
         analyses = tuple(a for a in analyses if a != "natural")
     want_forced = "forced" in analyses or "rise_fit" in analyses
     source = "Fz" if scene.model == "rigid" else "w1"
