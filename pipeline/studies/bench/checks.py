@@ -243,7 +243,8 @@ def main_job_times(params="params.yaml", *, reruns=MAIN_JOB_RERUNS):
                        for name in names)
         before = stamps()
         again = [timed("run") for _ in range(reruns)]
-        wrote = sorted(name for name in set(before) | set(stamps()) if before.get(name) != stamps().get(name))
+        after = stamps()
+        wrote = sorted(name for name in set(before) | set(after) if before.get(name) != after.get(name))
         timed("simulate", names[0], "-o", "load")
         loaded = json.loads((tmp / "load" / "run.json").read_text())["solver"]["compile_s"]
     return {"cold_s": cold, "rerun_s": statistics.median(again), "rerun_all_s": again,

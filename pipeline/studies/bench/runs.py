@@ -122,11 +122,11 @@ def reference(scene, *, quick=False, progress=None):
     checks["self_convergence"] = {"method": "ours", "rtol": SELF_CHECK_RTOL, "errors": errors,
                                   "error": max(errors.values()), "n_compared": n, "finished": True}
     for method, rtol in check_methods(traj.stats["implicit_steps"], quick=quick):
-        check = run_peer(scene, method, rtol, wall_cap=CHECK_RUN_CAP_S["Radau" if method == "Radau" else "DOP853"])
+        check = run_peer(scene, method, rtol, wall_cap=CHECK_RUN_CAP_S[method])
         seconds = check.stats["run_s"]
         errors, n = signal_errors(check.signals, ref)
         finished = n >= MIN_SPAN * len(ref["t"])  # a run stopped by its cap compares nothing it did not reach
-        name = method if method in COMPILED_METHODS else f"scipy {method}"
+        name = f"scipy {method}"
         checks[method] = {"method": name, "rtol": rtol, "errors": errors if finished else None,
                           "error": max(errors.values()) if finished else None, "finished": finished,
                           "n_compared": n, "seconds": seconds, "rhs_evals": check.stats["rhs_calls"],
