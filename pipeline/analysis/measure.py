@@ -16,7 +16,8 @@ from .contact import contact_diagnostics, friction_ratio
 from .frequencies import (
     FORCED_BAND, FORCED_CYCLES, START_CYCLES, forced_tracks, on_grid, ratio_by_theta, summary_of_track, window_mean,
 )
-from .natural import BANDPASS_REL, NATURAL_REFINE, SEARCH_BAND, natural_summary, natural_track, stick_mask
+from .natural import (BANDPASS_REL, NATURAL_REFINE, SEARCH_BAND, natural_summary, natural_track, stick_mask,
+                      w1_resolution)
 from .rise import fit_rise
 
 #: Names of the tracks in ``analysis.npz`` and their units.
@@ -43,7 +44,7 @@ def _ratios(hz, reference, label):
             f"ratio_{label}_p95": stats["p95"], f"correlation_{label}": stats["correlation"]}
 
 
-def measure(s, scene, fs, *, analyses=ANALYSES, resolution_m=0.0):
+def measure(s, scene, fs, *, analyses=ANALYSES, solver=None):
     """Measure the forced and natural frequencies, contact diagnostics and the rise fit.
 
     Parameters
@@ -56,9 +57,11 @@ def measure(s, scene, fs, *, analyses=ANALYSES, resolution_m=0.0):
         Sample rate of ``s``, Hz.
     analyses : sequence of str, keyword-only
         Subset of :data:`ANALYSES`.
-    resolution_m : float, keyword-only
-        The integration's resolution on w1, m (:func:`pipeline.analysis.natural.w1_resolution`):
-        the natural frequency is measured only where the mode rings well above it.
+    solver : mapping, keyword-only
+        The run's record of its tolerances (``rtol`` and the per-state ``atol``: ``run.json``'s
+        ``solver``, or a trajectory's ``stats``): the natural frequency is measured only where the
+        mode rings well above their resolution on w1 (:func:`pipeline.analysis.natural.w1_resolution`;
+        without it, wherever it rings).
 
     Returns
     -------
@@ -145,6 +148,7 @@ def measure(s, scene, fs, *, analyses=ANALYSES, resolution_m=0.0):
         predicted = {"slip": _median(tracks["f_natural_pred"]),
                      "stick": _median(tracks["f_natural_stick_pred"]) if "f_natural_stick_pred" in tracks else None}
         tracker = summary_of_track(tracks["f_natural"], tracks["f_natural_err"])
+        resolution_m = w1_resolution(s["w1"], solver) if solver is not None else 0.0
         summary["natural"] = {
             **natural_summary(s, fs, track, stick=stick, references=references, predicted=predicted,
                               resolution_m=resolution_m),

@@ -5,7 +5,6 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.measure import measure
-from ..analysis.natural import w1_resolution
 from ..io import folder_lock, write_csv, write_json, write_npz
 from ..model_choice import choose_model
 from ..scene import SceneError, scene_from_dict
@@ -61,8 +60,7 @@ def run_analyze(run_dir, *, scene=None, out_dir=None):
         analyses = requested_analyses(scene)
         out_dir = prepare_output_dir(out_dir or run_dir)
         ran = dataclasses.replace(scene, model=model_used(record))
-        result = measure(signals, ran, record["fs_hz"], analyses=analyses,
-                         resolution_m=w1_resolution(signals["w1"], record["solver"]))
+        result = measure(signals, ran, record["fs_hz"], analyses=analyses, solver=record["solver"])
         summary = {"scene": scene.name, "input_digest": analysis_digest(scene, record),
                    "stop_reason": record["stop_reason"], "t_stop_s": record["t_stop_s"],
                    "trajectory_digest": (record.get("files") or {}).get(TRAJECTORY), **result.summary}

@@ -9,7 +9,6 @@ import numpy as np
 
 from ... import physics
 from ...analysis.measure import measure
-from ...analysis.natural import w1_resolution
 from ...physics.friction import DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH
 from ...scene import SceneError, scene_from_dict
 from ...simulation import default_sample_rate, simulate
@@ -115,8 +114,7 @@ def run_fuzz_scene(data, name="fuzz", *, analyze=True):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                summary = measure(traj.signals, scene, traj.fs,
-                                  resolution_m=w1_resolution(traj.signals["w1"], traj.stats)).summary
+                summary = measure(traj.signals, scene, traj.fs, solver=traj.stats).summary
             rec["analysis"] = "ok" if not summary.get("skipped") else "skipped: " + ", ".join(summary["skipped"])
         except Exception as exc:  # noqa: BLE001 -- the analysis stage is stressed too
             rec["analysis"] = "crash"

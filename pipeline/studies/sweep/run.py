@@ -48,7 +48,6 @@ def run_scene(task):
     """Simulate and measure one scene of a sweep; the row of outputs (runs in a worker)."""
     index, name, scene_data, fs, outputs, analyses = task
     from ...analysis.measure import measure
-    from ...analysis.natural import w1_resolution
     from ...simulation import simulate
 
     row = {"index": index, "error": None, "skipped": None}
@@ -64,8 +63,7 @@ def run_scene(task):
             if analyses:
                 try:
                     ran = dataclasses.replace(scene, model=traj.model["used"])
-                    record.update(measure(traj.signals, ran, traj.fs, analyses=analyses,
-                                          resolution_m=w1_resolution(traj.signals["w1"], traj.stats)).summary)
+                    record.update(measure(traj.signals, ran, traj.fs, analyses=analyses, solver=traj.stats).summary)
                 except Exception as exc:  # noqa: BLE001 -- one scene's failure must not end the sweep
                     row["error"] = f"analysis: {type(exc).__name__}: {exc}"
                 skipped = record.get("skipped") or {}
