@@ -32,6 +32,7 @@ stages:
         - scenes.${key}.initial
         - scenes.${key}.t_end
         - scenes.${key}.friction
+        - scenes.${key}.contact
         - scenes.${key}.solver
         - scenes.${key}.analysis   # model: auto reads the analysis list (pipeline/model_choice.py)
       outs:
@@ -245,7 +246,9 @@ plots:
         data/soft/tracks.csv: *forced
         data/nonsteady/tracks.csv: *forced
         data/conservative/tracks.csv: *forced
+        data/pseudosteady_coulomb/tracks.csv: *forced
         data/toy/tracks.csv: *forced
+        data/coin/tracks.csv: *forced
   - natural_frequency:
       x: t
       y_label: Hz

@@ -35,8 +35,8 @@ from typing import Any
 
 from .schema.errors import SceneError, kind_of, show, suggest
 from .schema.models import (
-    DEFAULT_SIGN_WIDTH, INITIAL_KINDS, MODELS, SCENE_MODELS, SIGN_LAWS, THICK_DISK_RATIO, Disk, Dissipation,
-    Friction, Initial, Scene, Solver,
+    DEFAULT_SIGN_WIDTH, INITIAL_KINDS, MODELS, SCENE_MODELS, SIGN_LAWS, THICK_DISK_RATIO, Contact, Disk,
+    Dissipation, Friction, Initial, Scene, Solver,
 )
 from .schema.paths import set_path, split_path
 from .schema.types import as_number, validate
@@ -51,6 +51,7 @@ __all__ = [
     "PROJECT_PARAMS",
     "SIGN_LAWS",
     "THICK_DISK_RATIO",
+    "Contact",
     "Disk",
     "Dissipation",
     "Friction",

@@ -25,6 +25,15 @@ DISK_BINDINGS = dict(rhs=physics.rhs, events=physics.events, n_events=len(physic
                      jacobian_columns=physics.JACOBIAN_COLUMNS, difference_limit=physics.difference_limit,
                      switch_zone=physics.knee_zone)
 integrate_disk = rk.compile_loop("deformable_disk", **DISK_BINDINGS)
+#: The loop of Coulomb contact's longer state (the slip's columns join the Jacobian), compiled on first use.
+integrate_sliding_disk = rk.compile_loop("sliding_disk", **{**DISK_BINDINGS,
+                                                            "jacobian_columns": physics.SLIDING_JACOBIAN_COLUMNS})
+
+
+def disk_loop(scene):
+    """The compiled loop that integrates ``scene``'s state: :data:`integrate_disk`, or under Coulomb
+    contact :data:`integrate_sliding_disk`."""
+    return integrate_sliding_disk if scene.contact.law == "coulomb" else integrate_disk
 
 
 def watched_events(p):
@@ -49,6 +58,14 @@ DISK = driver.System(rhs=physics.rhs, events=physics.events, event_names=physics
 
 SIGNALS = ("t", "x1", "y1", "z1", "phi", "theta", "psi", "w1", "phidot", "thetadot", "psidot", "w1dot",
            "Fx", "Fy", "Fz", "energy", "dissipated")
+#: Signals a run under Coulomb contact adds: the slip velocity of the material point at P, m/s.
+SLIP_SIGNALS = ("slip_x", "slip_y")
+
+
+def stored_signals(scene):
+    """The signal names ``trajectory.npz`` holds for ``scene``: :data:`SIGNALS`, and
+    :data:`SLIP_SIGNALS` under Coulomb contact."""
+    return SIGNALS + SLIP_SIGNALS if scene.contact.law == "coulomb" else SIGNALS
 
 
 @dataclass
@@ -61,7 +78,8 @@ class Trajectory:
         ``t`` (s), ``x1, y1, z1`` (m), ``phi, theta, psi`` (rad), ``w1`` (m), their rates
         ``phidot, thetadot, psidot`` (rad/s) and ``w1dot`` (m/s), the reaction force on
         the disk at P ``Fx, Fy, Fz`` (N), ``energy`` = T + V_g + V_e (J) and
-        ``dissipated``, the work done so far by friction and damping (J). For the
+        ``dissipated``, the work done so far by friction and damping (J), ``slip_x, slip_y``, the
+        velocity of the material point at P (m/s; 0 under the rolling law). For the
         ``quasistatic`` and ``rigid`` models w1 is an output (its static equilibrium, or 0),
         ``w1dot`` its finite-difference rate, and ``energy`` the rigid disk's.
     fs : float
@@ -72,7 +90,7 @@ class Trajectory:
         :data:`CONSTRAINT_BOUND`).
     t_stop : float
         Time at which the integration ended, s.
-    final_state : ndarray, shape (11,)
+    final_state : ndarray, shape (11,) or (13,) (Coulomb contact: the slip too)
         Physical state at ``t_stop``.
     stats : dict
         Steps, rejected steps, RHS evaluations, compile and run wall times, tolerances.
@@ -80,6 +98,8 @@ class Trajectory:
         Largest constraint residual and energy-budget error along the samples.
     model : dict
         The model the run used and why (:func:`pipeline.model_choice.choose_model`).
+    contact : dict
+        The contact law, and under Coulomb contact where it slid (:func:`contact_record`).
     """
 
     signals: dict
@@ -90,6 +110,7 @@ class Trajectory:
     stats: dict = field(default_factory=dict)
     checks: dict = field(default_factory=dict)
     model: dict = field(default_factory=dict)
+    contact: dict = field(default_factory=dict)
 
 
 def initial_state(scene):
@@ -106,6 +127,13 @@ def initial_state(scene):
             y = physics.axis_spin(omega=ini.omega, P=ini.P, radius=radius, **angles)
     if scene.model != "flexible":  # w1 is no state of the rigid disk
         y[P.W1] = y[P.W1DOT] = 0.0
+    if scene.contact.law == "coulomb":  # the slip joins the state: given, or a state's velocity beyond rolling
+        if ini.kind == "state":
+            rolling = physics.initial.rolling_velocity(y[P.PHI], y[P.THETA], y[P.PHIDOT:P.PSIDOT + 1], radius)
+            slip = (ini.qdot[0] - rolling[0], ini.qdot[1] - rolling[1])
+        else:
+            slip = ini.slip
+        y = np.concatenate([y, slip])
     return y
 
 
@@ -140,6 +168,7 @@ def absolute_tolerance(scene, y0, rtol):
     the atol of theta''s knee coordinate u (the integrator's THETADOT slot) is at most
     ``KNEE_RESOLUTION`` x width: theta' to that fraction of the width w while it slips
     (du / dtheta' = 1), and c / w times finer where it sticks
+    (likewise the slip's atol under Coulomb contact is at most ``KNEE_RESOLUTION`` x its width)
     (:mod:`pipeline.physics.coordinates`). The knee coordinate's atol is capped at the width's
     fraction, not at the knee's span in u (1e-3 (w + c)): with the span, the integrator steps
     across theta''s fast passages through the knee at loose tolerances. The resulting errors at
@@ -159,6 +188,8 @@ def absolute_tolerance(scene, y0, rtol):
     atol = rtol * scales
     if scene.friction.sign == "smooth" and scene.dissipation.d[0] > 0.0:
         atol[P.THETADOT] = min(atol[P.THETADOT], KNEE_RESOLUTION * scene.friction.width)
+    if y0.size > P.N_STATE:  # the slip: the friction force moves by mu Fz over a slip width
+        atol = np.append(atol, [min(rtol * rate * disk.R, KNEE_RESOLUTION * scene.contact.width)] * 2)
     return atol
 
 
@@ -212,7 +243,8 @@ def disk_problem(scene, *, fs=None):
     """``scene`` as an integration problem (:class:`pipeline.integrate.driver.Problem`).
 
     With the model the scene runs with (``auto`` resolved: :func:`pipeline.model_choice.with_model`):
-    the start in the integrator's coordinates (theta' as its knee coordinate), the parameter
+    the start in the integrator's coordinates (theta' as its knee coordinate; under Coulomb contact
+    a start without slip at :func:`pipeline.physics.sticking_slip`), the parameter
     vector, the samples at ``fs`` (Hz; default :func:`sample_rate`) over [0, t_end] and the
     tolerances of ``solver.rtol`` (:func:`absolute_tolerance`).
 
@@ -227,6 +259,8 @@ def disk_problem(scene, *, fs=None):
     scene, _ = with_model(scene)
     p = physics.parameter_vector(scene)
     y = initial_state(scene)
+    if p[P.CONTACT] == P.COULOMB and y[P.SLIP_X] == y[P.SLIP_Y] == 0.0:  # a start at rest on the floor
+        y[P.SLIP_X], y[P.SLIP_Y] = physics.sticking_slip(y, p)
     atol = absolute_tolerance(scene, y, scene.solver.rtol)
     return driver.Problem(system=DISK, y0=physics.to_integration(y, p), p=p, t_end=float(scene.t_end),
                           fs=fs, n_samples=sample_count(scene.t_end, fs),
@@ -251,7 +285,7 @@ def simulate(scene, *, fs=None, progress=None):
         Samples up to the stop, whatever stopped it.
     """
     problem = disk_problem(scene, fs=fs)
-    stepper = CompiledStepper(integrate_disk, method=scene.solver.method, max_steps=scene.solver.max_steps)
+    stepper = CompiledStepper(disk_loop(scene), method=scene.solver.method, max_steps=scene.solver.max_steps)
     sol = driver.run(problem, stepper, progress=progress)
     traj = trajectory(problem, sol, stats=dict(rtol=problem.rtol, atol=problem.atol.tolist(),
                                                method=scene.solver.method))
@@ -281,11 +315,11 @@ def trajectory(problem, sol, *, stats=None):
                      friction_segments=sol.segments)
     return Trajectory(signals=signals, fs=problem.fs, stop_reason=stop_reason, t_stop=t_stop,
                       final_state=final_state, stats=stats_out,
-                      checks=budget_checks(signals, p, residuals=residuals))
+                      checks=budget_checks(signals, p, residuals=residuals), contact=contact_record(signals, p))
 
 
 def sample_signals(Y, p, fs, *, pieces=None):
-    """The named signals of :class:`Trajectory` from sampled states ``Y`` (n, 11).
+    """The named signals of :class:`Trajectory` from sampled states ``Y`` (n, 11 or 13).
 
     ``pieces`` lists ``(k, p_k)``, ascending in k: samples from k on were integrated with
     the parameters ``p_k`` (the exact friction law's signs change from segment to segment,
@@ -299,8 +333,9 @@ def sample_signals(Y, p, fs, *, pieces=None):
     s = {"t": np.arange(Y.shape[0]) / fs}
     for name, col in (("x1", P.X1), ("y1", P.Y1), ("phi", P.PHI), ("theta", P.THETA), ("psi", P.PSI),
                       ("w1", P.W1), ("phidot", P.PHIDOT), ("thetadot", P.THETADOT), ("psidot", P.PSIDOT),
-                      ("w1dot", P.W1DOT), ("dissipated", P.DISSIPATED)):
-        s[name] = Y[:, col].copy()
+                      ("w1dot", P.W1DOT), ("dissipated", P.DISSIPATED), ("slip_x", P.SLIP_X),
+                      ("slip_y", P.SLIP_Y)):
+        s[name] = Y[:, col].copy() if col < Y.shape[1] else np.zeros(Y.shape[0])  # no slip: the rolling state
     s["z1"] = p[P.RADIUS] * np.sin(s["theta"])
     s["Fx"], s["Fy"], s["Fz"], s["energy"] = obs[:, 0], obs[:, 1], obs[:, 2], obs[:, 3]
     s["x1dot"], s["y1dot"], s["z1dot"] = obs[:, 4], obs[:, 5], obs[:, 6]
@@ -327,7 +362,8 @@ def constraint_residuals(s, p):
     """Per-sample residuals of the contact constraints, dimensionless.
 
     Returns ``(holonomic, rolling)``, arrays of shape (n_samples,): |z1^2 - R^2 (a31^2 + a32^2)| / R^2
-    (Eq. 8), and the larger of |x1' z1 - R^2 (a11' a31 + a12' a32)| and its y twin (Eqs. 9-10)
+    (Eq. 8), and the larger of |(x1' - s_x) z1 - R^2 (a11' a31 + a12' a32)| and its y twin (Eqs. 9-10;
+    s the slip, 0 under the rolling law)
     over R z1 max|omega|, the max over the samples so far (so a sample's residual does not depend
     on later ones; A' formed from the partial derivatives of Eq. (4), independently of the kernel).
     """
@@ -341,8 +377,9 @@ def constraint_residuals(s, p):
         a, a_dot = rotation_matrix(s["phi"][b], s["theta"][b], s["psi"][b],
                                    rates=(s["phidot"][b], s["thetadot"][b], s["psidot"][b]))
         holonomic[b] = np.abs(z1[b] ** 2 - radius ** 2 * (a[:, 2, 0] ** 2 + a[:, 2, 1] ** 2)) / radius ** 2
-        rx = s["x1dot"][b] * z1[b] - radius ** 2 * (a_dot[:, 0, 0] * a[:, 2, 0] + a_dot[:, 0, 1] * a[:, 2, 1])
-        ry = s["y1dot"][b] * z1[b] - radius ** 2 * (a_dot[:, 1, 0] * a[:, 2, 0] + a_dot[:, 1, 1] * a[:, 2, 1])
+        vx, vy = s["x1dot"][b] - s["slip_x"][b], s["y1dot"][b] - s["slip_y"][b]
+        rx = vx * z1[b] - radius ** 2 * (a_dot[:, 0, 0] * a[:, 2, 0] + a_dot[:, 0, 1] * a[:, 2, 1])
+        ry = vy * z1[b] - radius ** 2 * (a_dot[:, 1, 0] * a[:, 2, 0] + a_dot[:, 1, 1] * a[:, 2, 1])
         rolling[b] = np.maximum(np.abs(rx), np.abs(ry)) / speed[b]
     return holonomic, rolling
 
@@ -361,3 +398,59 @@ def budget_checks(s, p, *, residuals=None):
         "rolling_residual": float(np.max(rolling, initial=0.0)),
         "energy_budget_error": float(np.max(np.abs(budget - budget[:1]), initial=0.0) / abs(budget[0])) if budget.size else 0.0,
     }
+
+
+#: Under Coulomb contact a sample slides where its slip exceeds this many slip widths: there
+#: tanh(3) = 0.995, the friction force is on the cone to 0.5 % (within a width, the contact is stuck).
+SLIDING_WIDTHS = 3.0
+#: Sliding segments listed at most (the count and the totals cover them all).
+MAX_SEGMENTS = 500
+
+
+def sliding_phases(t, slip_x, slip_y, fx, fy, *, width):
+    """Where the contact point slides under Coulomb contact, and the work its sliding took.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times, s.
+    slip_x, slip_y : ndarray, shape (n,)
+        Slip velocity of the material point at P, m/s.
+    fx, fy : ndarray, shape (n,)
+        Horizontal reaction on the disk, N.
+    width : float, keyword-only
+        The law's slip width, m/s (a sample slides beyond ``SLIDING_WIDTHS`` widths).
+
+    Returns
+    -------
+    dict
+        ``sliding_s`` (total, from the samples), ``sliding_fraction`` of the run, ``first_slide_s``
+        (or None), ``n_segments`` and ``segments`` (the first ``MAX_SEGMENTS`` as [start, end] in s),
+        ``max_slip_m_s`` and ``sliding_work_J``, the friction's work on the slip, integral of
+        -(Fx slip_x + Fy slip_y) dt by the trapezoidal rule over the samples.
+    """
+    t, slip_x, slip_y, fx, fy = (np.asarray(a, dtype=float) for a in (t, slip_x, slip_y, fx, fy))
+    speed = np.hypot(slip_x, slip_y)
+    sliding = speed > SLIDING_WIDTHS * width
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], sliding.astype(np.int8), [0]])))
+    starts, ends = edges[::2], edges[1::2] - 1   # sample indices of each segment's first and last sample
+    dt = np.diff(t, prepend=t[:1]) if t.size else t
+    power = -(fx * slip_x + fy * slip_y)
+    return {
+        "sliding_s": float(np.sum(dt[sliding])),
+        "sliding_fraction": float(np.mean(sliding)) if t.size else 0.0,
+        "first_slide_s": float(t[np.argmax(sliding)]) if sliding.any() else None,
+        "n_segments": int(starts.size),
+        "segments": [[float(t[a]), float(t[b])] for a, b in zip(starts[:MAX_SEGMENTS], ends[:MAX_SEGMENTS])],
+        "max_slip_m_s": float(speed.max(initial=0.0)),
+        "sliding_work_J": float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t))) if t.size > 1 else 0.0,
+    }
+
+
+def contact_record(s, p):
+    """The contact law of a run's signals ``s``, and under Coulomb contact (mu, its width in m/s and)
+    its sliding phases (:func:`sliding_phases`)."""
+    if p[P.CONTACT] != P.COULOMB:
+        return {"law": "rolling"}
+    return {"law": "coulomb", "mu": float(p[P.MU]), "width_m_s": float(p[P.SLIP_WIDTH]),
+            **sliding_phases(s["t"], s["slip_x"], s["slip_y"], s["Fx"], s["Fy"], width=p[P.SLIP_WIDTH])}

@@ -28,7 +28,7 @@ import functools
 import numpy as np
 import sympy as sp
 
-PARAM_NAMES = ("m", "R", "g", "Kw", "beta", "d1", "d2", "d3", "width", "delta", "mu_air")
+PARAM_NAMES = ("m", "R", "g", "Kw", "beta", "d1", "d2", "d3", "width", "delta", "mu_air", "mu", "slip_width")
 
 
 def _rot_z(a):
@@ -43,7 +43,8 @@ def derive():
     """Return a dict of sympy expressions and the symbols they depend on."""
     x1, y1, z1, phi, theta, psi, w1 = q = sp.symbols("x1 y1 z1 phi theta psi w1", real=True)
     qd = sp.symbols("x1d y1d z1d phid thetad psid w1d", real=True)
-    m, R, g, Kw, beta, d1, d2, d3, width, delta, mu_air = prm = sp.symbols(" ".join(PARAM_NAMES), positive=True)
+    m, R, g, Kw, beta, d1, d2, d3, width, delta, mu_air, mu, slip_width = prm = sp.symbols(" ".join(PARAM_NAMES),
+                                                                                         positive=True)
     q = sp.Matrix(q)
     qd = sp.Matrix(qd)
 
@@ -103,9 +104,16 @@ def derive():
     Q = sp.Matrix([0, 0, 0, Mf.dot(e_z), Mf.dot(a1), Mf.dot(n), -beta * w1d])
     Qroll = sp.Matrix([0, 0, 0, roll.dot(e_z), roll.dot(a1), roll.dot(n), 0])
 
+    # --- Coulomb contact: P may slide on the floor (only its third row of J q' = 0 holds) -----
+    # and the floor pushes on it -mu F_z tanh(|v_P| / slip_width) v_P / |v_P|: per newton of
+    # F_z, the generalized force J[:2]^T of that horizontal force.
+    slip = Jq[:2, :]
+    slip_speed = sp.sqrt(slip.dot(slip))
+    Qslide = J[:2, :].T * (-mu * sp.tanh(slip_speed / slip_width) / slip_speed * slip)
+
     E = T + V
     return dict(q=q, qd=qd, prm=prm, A=A, T=T, Vg=Vg, Ve=Ve, E=E, M=M, c=c, dV=dV,
-                J=J, Jdqd=Jdqd, Q=Q, Qroll=Qroll, omega=omega, Mf=Mf)
+                J=J, Jdqd=Jdqd, Q=Q, Qroll=Qroll, Qslide=Qslide, omega=omega, Mf=Mf)
 
 
 @functools.lru_cache(maxsize=None)
@@ -114,7 +122,7 @@ def compiled():
     d = derive()
     args = (list(d["q"]), list(d["qd"]), list(d["prm"]))
     out = {}
-    for key in ("M", "c", "dV", "J", "Jdqd", "Q", "Qroll", "E", "T", "Vg", "Ve"):
+    for key in ("M", "c", "dV", "J", "Jdqd", "Q", "Qroll", "Qslide", "E", "T", "Vg", "Ve"):
         out[key] = sp.lambdify(args, d[key], modules="numpy", cse=True)
     return out
 
@@ -159,3 +167,35 @@ def accelerations(q, qd, prm):
         Qroll = 0.0 * Qroll
         sol = np.linalg.solve(K, rhs)
     return sol[:7], sol[7:], Q + Qroll * sol[9]
+
+
+def sliding_accelerations(q, qd, prm):
+    """Coulomb contact: solve [[M, -J3^T - Qroll - Qslide], [J3, 0]] [q''; F_z] = [Q - c - dV/dq; -J3' q'],
+    where J3 is the vertical row of J (P stays on the floor) and q' may carry any slip J[:2] q'.
+
+    Returns (qdd (7), F (3): the horizontal friction and F_z, power: the work rate of every
+    dissipative force, sliding included, W).
+    """
+    M = evaluate("M", q, qd, prm)
+    c = evaluate("c", q, qd, prm).ravel()
+    dV = evaluate("dV", q, qd, prm).ravel()
+    J = evaluate("J", q, qd, prm)
+    Jdqd = evaluate("Jdqd", q, qd, prm).ravel()
+    Q = evaluate("Q", q, qd, prm).ravel()
+    Qroll = evaluate("Qroll", q, qd, prm).ravel()
+    Qslide = evaluate("Qslide", q, qd, prm).ravel()
+    K = np.zeros((8, 8))
+    K[:7, :7] = M
+    K[:7, 7] = -J[2] - Qroll - Qslide
+    K[7, :7] = J[2]
+    sol = np.linalg.solve(K, np.concatenate([Q - c - dV, [-Jdqd[2]]]))
+    fz = sol[7]
+    if fz < 0.0:  # the floor pulls: no load, no friction
+        fz, Qroll, Qslide = 0.0, 0.0 * Qroll, 0.0 * Qslide
+        K[:7, 7] = -J[2]
+        sol = np.linalg.solve(K, np.concatenate([Q - c - dV, [-Jdqd[2]]]))
+    slip = J[:2] @ qd
+    speed = np.hypot(*slip)
+    friction = -prm[11] * np.tanh(speed / prm[12]) / speed * slip * max(fz, 0.0)
+    power = -(Q + Qroll * fz) @ qd - friction @ slip
+    return sol[:7], np.array([*friction, sol[7]]), power

@@ -91,7 +91,7 @@ def test_scenes_are_found_by_what_they_are_not_by_name():
             "damper": entry({"disk.E": 50e9, "dissipation.beta": 200.0}),  # not a material twin
             "spin": entry({"initial": {"kind": "axis_spin", "theta_deg": 20, "omega": -1.5, "P": [1, 1]}}),
             "lossless": entry({"dissipation": {"d": [0, 0, 0], "beta": 0}})}
-    assert C.identify_scenes(runs) == {"reference": "steel", "softer": "mild", "nonsteady": "spin",
+    assert C.identify_scenes(runs) == {"reference": "steel", "softer": "mild", "sliding": None, "nonsteady": "spin",
                                        "conservative": "lossless"}
     del runs["mild"]
     assert C.identify_scenes(runs)["softer"] is None
@@ -235,3 +235,33 @@ def test_run_index_writes_claims_json(tmp_path):
     assert row(result, "9")["verdict"] is None and "only in the material" in row(result, "9")["why"]
     text = page.read_text()
     assert text.index('id="claims"') < text.index('<section id="short"')
+
+
+def _sliding_twin(stop_s, stop_reason="theta_min"):
+    """The reference under Coulomb contact that stops at ``stop_s``: sliding from 6.5 s, 1.6 of its 150 J of
+    dissipated work by sliding."""
+    twin = entry({"contact": {"law": "coulomb", "mu": 0.3, "width": 1e-6}, "analysis": ["forced", "contact"]},
+                 trajectory={"dissipated": np.linspace(0.0, 150.0, 10)})
+    twin["run"].update(t_stop_s=stop_s, stop_reason=stop_reason,
+                       contact={"law": "coulomb", "mu": 0.3, "first_slide_s": 6.5, "sliding_fraction": 0.55,
+                                "sliding_work_J": 1.6})
+    return twin
+
+
+@pytest.mark.parametrize("stop_s, stop_reason, verdict", [
+    (15.98, "theta_min", C.FAILS), (15.0, "theta_min", C.HOLDS), (15.98, "liftoff", C.HOLDS)])
+def test_slipping_ends_the_motion_only_if_it_brings_the_stop_forward(stop_s, stop_reason, verdict):
+    """Claim 7b against the reference's sliding twin (found by what it is: the same scene but for the contact
+    law): slipping that moves the stop by less than ABRUPT_MIN of the run has not ended it."""
+    runs = {"pseudosteady": entry(), "pseudosteady_coulomb": _sliding_twin(stop_s, stop_reason),
+            "other": entry({"contact": {"law": "coulomb", "mu": 0.3}, "dissipation.beta": 50.0})}
+    assert C.identify_scenes(runs)["sliding"] == "pseudosteady_coulomb"
+    r = row(C.paper_claims(runs), "7b")
+    assert r["verdict"] == verdict, r["why"]
+    assert r["numbers"]["stop_brought_forward"] == pytest.approx((16.0 - stop_s) / 16.0)
+    assert r["numbers"]["sliding_work_share"] == pytest.approx(1.6 / 150.0)
+    assert r["scene"] == ["pseudosteady", "pseudosteady_coulomb"]
+
+
+def test_slipping_is_untestable_without_a_sliding_twin():
+    assert row(C.paper_claims({"pseudosteady": entry()}), "7b")["verdict"] == C.UNTESTABLE

@@ -35,7 +35,9 @@ def _random_case(rng):
     width = np.exp(rng.uniform(np.log(1e-3), np.log(1.0)))
     delta = R * rng.uniform(0.0, 0.2)                          # rolling resistance, m
     mu_air = np.exp(rng.uniform(np.log(1e-3), np.log(1.0)))    # air layer, Pa s (above 1e-3, its moment shows)
-    prm = np.array([m, R, G, Kw, beta, d1, d2, d3, width, delta, mu_air])
+    mu = rng.uniform(0.05, 1.0)                                # Coulomb contact
+    slip_width = np.exp(rng.uniform(np.log(1e-6), np.log(1e-1)))  # m/s
+    prm = np.array([m, R, G, Kw, beta, d1, d2, d3, width, delta, mu_air, mu, slip_width])
 
     phi = rng.uniform(-np.pi, np.pi)
     theta = np.radians(rng.uniform(5.0, 85.0))
@@ -58,12 +60,13 @@ def _random_case(rng):
     p[P.D1], p[P.D2], p[P.D3] = d1, d2, d3
     p[P.SIGN_WIDTH] = width
     p[P.ROLLING], p[P.AIR] = delta, mu_air
+    p[P.MU], p[P.SLIP_WIDTH] = mu, slip_width
     p[P.THETA_MIN] = 0.0
     y = np.zeros(P.N_STATE)
     y[P.X1], y[P.Y1] = x1, y1
     y[P.PHI], y[P.THETA], y[P.PSI], y[P.W1] = phi, theta, psi, w1
     y[P.PHIDOT], y[P.THETADOT], y[P.PSIDOT], y[P.W1DOT] = u
-    return dict(q=q, qd=qd, prm=prm, p=p, y=y)
+    return dict(q=q, qd=qd, prm=prm, p=p, y=y, u=u)
 
 
 def _rel(a, b, floor=1e-300):
@@ -207,3 +210,63 @@ def test_mechanical_energy_matches(cases):
         worst = max(worst, err)
         assert err < 1e-12, (Ek, E, cs["y"], cs["p"])
     print(f"energy: worst relative error {worst:.2e}")
+
+
+# --- Coulomb contact: the kernel's sliding rows against the derivation's --------------
+
+@pytest.fixture(scope="module")
+def sliding_cases():
+    """The random states with P sliding: a slip of 1e-3 to 10 widths or of up to a metre per
+    second, in a random direction (the regularised law's knee and its flat part)."""
+    rng = np.random.default_rng(20261222)
+    out = []
+    for k in range(N_STATES):
+        case = _random_case(rng)
+        p, y, q = case["p"], case["y"], case["q"]
+        width = p[P.SLIP_WIDTH]
+        speed = width * np.exp(rng.uniform(np.log(1e-3), np.log(10.0))) if k % 2 else rng.uniform(0.0, 1.0)
+        angle = rng.uniform(-np.pi, np.pi)
+        slip = speed * np.array([np.cos(angle), np.sin(angle)])
+        p[P.CONTACT] = P.COULOMB
+        y = np.concatenate([y, slip])  # Coulomb contact's state: the slip joins it
+        qd = case["qd"].copy()
+        qd[:2] += slip
+        qdd, F, power = D.sliding_accelerations(q, qd, case["prm"])
+        J = D.evaluate("J", q, qd, case["prm"])
+        slip_rate = J[:2] @ qdd + D.evaluate("Jdqd", q, qd, case["prm"]).ravel()[:2]
+        assert np.all(np.abs(J[:2] @ qd - slip) <= 1e-13 * np.abs(J[:2]) @ np.abs(qd))  # the derivation's slip
+        # the derivation forms the slip from q' (terms of R |omega|): its direction is good to
+        # eps R |omega| / |s| only, which bounds the agreement where |s| is small
+        conditioning = float(np.max(np.abs(J[:2]) @ np.abs(qd)) / max(speed, 1e-300))
+        case.update(y=y, conditioning=conditioning, qd=qd, qdd=qdd, F=F, power=power, slip_rate=slip_rate,
+                    kernel=dynamics.dynamics(y.copy(), p.copy()))
+        out.append(case)
+    return out
+
+
+def test_sliding_motion_matches(sliding_cases):
+    """Accelerations, slip rate, centre velocity and reaction (friction and normal) of the kernel's
+    Coulomb rows agree with the derivation's saddle-point system to 1e-10 (relaxed by the
+    derivation's own rounding of a small slip, 1e-16 of its conditioning), at loaded and unloaded
+    states alike."""
+    worst, loaded = 0.0, 0
+    for cs in sliding_cases:
+        udot, velocity, force, power, _, slip_rate = cs["kernel"]
+        loaded += cs["F"][2] > 0.0
+        for got, ref in ((udot, cs["qdd"][3:]), (velocity, cs["qd"][:3]), (force, cs["F"]),
+                         (slip_rate, cs["slip_rate"])):
+            err = _rel(got, ref) / (1.0 + 1e-6 * cs["conditioning"])
+            worst = max(worst, err)
+            assert err < RTOL, (err, got, ref, cs["y"], cs["p"])
+        scale = abs(cs["power"]) + float(np.abs(cs["F"][:2]).sum() * np.abs(cs["qd"][:2]).sum()) + 1e-300
+        assert abs(power - cs["power"]) <= 1e-11 * scale, (power, cs["power"])
+        assert power >= -1e-12 * scale
+    assert 10 <= loaded <= N_STATES - 10, loaded  # both sides of lift-off are checked
+    print(f"sliding: worst relative error {worst:.2e}, {loaded} loaded states")
+
+
+def test_sliding_energy_matches(sliding_cases):
+    """The kernel's mechanical energy counts the slip's kinetic energy as the derivation's T does."""
+    for cs in sliding_cases:
+        E = float(D.evaluate("E", cs["q"], cs["qd"], cs["prm"]))
+        assert abs(dynamics.mechanical_energy(cs["y"].copy(), cs["p"].copy()) - E) <= 1e-12 * abs(E)

@@ -307,8 +307,9 @@ def random_configurations(rng, p, count=4):
 
 
 def derivation_prm(p):
-    """The derivation's parameter list (m, R, g, Kw, beta, d1, d2, d3, width, delta, mu_air), conservative."""
-    return [p[P.MASS], p[P.RADIUS], G, p[P.STIFFNESS], 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]
+    """The derivation's parameter list (``D.PARAM_NAMES``), conservative: no dissipation, and the
+    Coulomb contact's mu and slip width at 1 (the rolling contact does not read them)."""
+    return [p[P.MASS], p[P.RADIUS], G, p[P.STIFFNESS], 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0]
 
 
 def hz_of(stiffness, modal_mass):

@@ -65,3 +65,4 @@ def contact_diagnostics(t, fx, fy, fz, *, mu=(0.2, 0.3, 0.5)):
         "min_normal_t": float(t[i_min]),
         "max_friction_ratio": float(np.nanmax(ratio)) if np.any(np.isfinite(ratio)) else None,
     }
+

@@ -43,7 +43,7 @@ def _ratios(hz, reference, label):
             f"ratio_{label}_p95": stats["p95"], f"correlation_{label}": stats["correlation"]}
 
 
-def measure(s, scene, fs, *, analyses=ANALYSES, solver=None):
+def measure(s, scene, fs, *, analyses=ANALYSES, solver=None, contact=None):
     """Measure the forced and natural frequencies, contact diagnostics and the rise fit.
 
     Parameters
@@ -61,6 +61,9 @@ def measure(s, scene, fs, *, analyses=ANALYSES, solver=None):
         ``solver``, or a trajectory's ``stats``): the natural frequency is measured only where the
         mode rings well above their resolution on w1 (:func:`pipeline.analysis.natural.w1_resolution`;
         without it, wherever it rings).
+    contact : mapping, keyword-only
+        The run's contact record (``run.json``'s ``contact``, or a trajectory's ``contact``): under
+        Coulomb contact its sliding phases join the contact diagnostics as ``sliding``.
 
     Returns
     -------
@@ -164,6 +167,8 @@ def measure(s, scene, fs, *, analyses=ANALYSES, solver=None):
         }
     if "contact" in analyses:
         summary["contact"] = contact_diagnostics(s["t"], s["Fx"], s["Fy"], s["Fz"], mu=scene.mu)
+        if (contact or {}).get("law") == "coulomb":
+            summary["contact"]["sliding"] = {k: v for k, v in contact.items() if k != "law"}
         step = max(1, int(round(fs / 100.0)))  # the ratio at ~100 Hz is plenty for plots
         tracks["contact_t"] = s["t"][::step]
         tracks["friction_ratio"] = friction_ratio(s["Fx"][::step], s["Fy"][::step], s["Fz"][::step])

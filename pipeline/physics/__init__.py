@@ -5,16 +5,16 @@ import math
 import numpy as np
 
 from . import parameters as P
-from .dynamics import (EVENT_NAMES, JACOBIAN_COLUMNS, STOP_EVENTS, difference_limit, events, mechanical_energy,
-                       motion, observe, rhs)
+from .dynamics import (EVENT_NAMES, JACOBIAN_COLUMNS, SLIDING_JACOBIAN_COLUMNS, STOP_EVENTS, difference_limit, events,
+                       mechanical_energy, motion, observe, rhs, sticking_slip)
 from .coordinates import knee_offset, knee_rate, knee_zone, to_integration, to_physical
 from .friction import SIGN_LAWS
 from .initial import axis_spin, from_coordinates, pseudosteady
 from .linearize import rigid_limit, rolling_hz
 
 __all__ = [
-    "EVENT_NAMES", "JACOBIAN_COLUMNS", "STOP_EVENTS", "difference_limit", "events", "mechanical_energy", "motion",
-    "observe", "rhs", "knee_offset", "knee_rate", "knee_zone", "to_integration", "to_physical",
+    "EVENT_NAMES", "JACOBIAN_COLUMNS", "SLIDING_JACOBIAN_COLUMNS", "STOP_EVENTS", "difference_limit", "events", "mechanical_energy", "motion",
+    "observe", "rhs", "sticking_slip", "knee_offset", "knee_rate", "knee_zone", "to_integration", "to_physical",
     "axis_spin", "from_coordinates", "pseudosteady", "deformable_parameters", "linearized_parameters",
     "parameter_vector",
     "rolling_bending_hz",
@@ -42,6 +42,9 @@ def parameter_vector(scene):
     p[P.ROLLING] = scene.dissipation.rolling_resistance
     p[P.AIR] = scene.dissipation.air_viscosity
     p[P.SIGN_WIDTH] = scene.friction.width
+    p[P.CONTACT] = P.CONTACT_LAWS.index(scene.contact.law)
+    p[P.MU] = scene.contact.mu or 0.0
+    p[P.SLIP_WIDTH] = scene.contact.width
     p[P.THETA_MIN] = math.radians(scene.solver.theta_min_deg)
     p[P.MODEL] = P.MODELS.index(scene.model)
     p[P.SIGN_LAW] = SIGN_LAWS.index(scene.friction.sign)

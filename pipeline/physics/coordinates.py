@@ -152,7 +152,7 @@ def _rates_from_knee(Y, p):
 
 
 def to_integration(y, p):
-    """The integrator's state for physical state(s) ``y`` (shape (11,) or (n, 11)): a copy
+    """The integrator's state for physical state(s) ``y`` (shape (n_state,) or (n, n_state)): a copy
     whose theta' is replaced by its knee coordinate u."""
     z = np.array(y, dtype=float, order="C")
     if p[KNEE] > 0.0:
@@ -162,7 +162,7 @@ def to_integration(y, p):
 
 
 def to_physical(z, p):
-    """The physical state(s) for integrator state(s) ``z`` (shape (11,) or (n, 11)): a copy
+    """The physical state(s) for integrator state(s) ``z`` (shape (n_state,) or (n, n_state)): a copy
     whose knee coordinate is replaced by theta' (:func:`knee_rate`)."""
     y = np.array(z, dtype=float, order="C")
     if p[KNEE] > 0.0:

@@ -20,6 +20,13 @@ to eliminating the multipliers) gives a 4x4 symmetric positive-definite system
 in which only phi'' with psi'' and theta'' with w1'' are coupled (written out in closed form
 in :func:`dynamics_at`); the multipliers of (13)-(15), the reaction force on the disk at P, follow
 from the centre-of-mass balance ``F = m a_G + m g e_z`` (newtons).
+
+Under Coulomb contact (``p[CONTACT] == COULOMB``) P keeps to the floor (z_P = 0, Fz its
+multiplier) but may slide: its material velocity s (horizontal) joins the speeds,
+``r1' = rho x omega + s``, the horizontal reaction is the law's ``-mu Fz s / |s|`` (regularised
+over a width of slip speed, so that the stuck contact is a stiff limit of the sliding one), and
+the two more rows are Newton's ``m a_G . a_i = F . a_i``. The slip's work ``F . s`` joins the
+dissipated power.
 """
 import math
 
@@ -27,14 +34,14 @@ import numpy as np
 
 from .._numba_cache import kernel
 from .coordinates import knee_rate, knee_stretch
-from .friction import EXACT, smooth_sign
+from .friction import EXACT, smooth_direction, smooth_sign
 from .kinematics import add, angular_velocity, cross, dot, frame, scale
 from .parameters import (
-    AIR, D1, D2, D3, DAMPING, DISSIPATED, FLEXIBLE, GRAVITY, KNEE, MASS, MODEL, PHI, PHIDOT, PSI, PSIDOT, QUASISTATIC,
-    RADIUS, ROLLING, SIGN_LAW, SIGN_WIDTH, SLIP1, SLIP2, SLIP3, STICK1, STIFFNESS, THETA, THETA_MIN, THETADOT, W1,
-    W1DOT, X1, Y1,
+    AIR, CONTACT, COULOMB, D1, D2, D3, DAMPING, DISSIPATED, FLEXIBLE, GRAVITY, KNEE, MASS, MODEL, MU, PHI, PHIDOT,
+    PSI, PSIDOT, QUASISTATIC, RADIUS, ROLLING, SIGN_LAW, SIGN_WIDTH, SLIP1, SLIP2, SLIP3, SLIP_WIDTH, SLIP_X, SLIP_Y,
+    STICK1, STIFFNESS, THETA, THETA_MIN, THETADOT, W1, W1DOT, X1, Y1,
 )
-from .resistance import air_layer_damping, rolling_direction
+from .resistance import air_layer_damping
 
 
 @kernel
@@ -43,8 +50,26 @@ def motion(y, p):
 
     See :func:`dynamics` (this is its first four results).
     """
-    udot, velocity, force, power, _ = dynamics(y, p)
+    udot, velocity, force, power, _, _ = dynamics(y, p)
     return udot, velocity, force, power
+
+
+def sticking_slip(y, p):
+    """The slip (m/s, floor frame) at which Coulomb contact's regularised force equals the rolling
+    contact's reaction at state ``y``: the stuck contact's state, so that a start that does not
+    slide begins without a transient (its slip relaxes within ~width / (mu g), but from 0 the
+    friction force would start at 0). (0, 0) where the reaction lies outside the cone
+    |F_t| < mu Fz: there the start slides from rest.
+    """
+    rolling = p.copy()
+    rolling[CONTACT] = 0.0
+    _, _, force, _, _, _ = dynamics(y, rolling)
+    tangential = math.hypot(force[0], force[1])
+    ratio = tangential / (p[MU] * force[2]) if force[2] > 0.0 else np.inf
+    if not ratio < 1.0 or tangential == 0.0:
+        return 0.0, 0.0
+    size = p[SLIP_WIDTH] * math.atanh(ratio) / tangential  # the slip opposes the force
+    return -size * force[0], -size * force[1]
 
 
 @kernel
@@ -59,7 +84,7 @@ def dynamics(y, p):
 
     Parameters
     ----------
-    y : ndarray, shape (11,)
+    y : ndarray, shape (11,) or (13,) (Coulomb contact)
         Physical state, laid out as in :mod:`pipeline.physics.parameters` (SI units, rad).
     p : ndarray, shape (N_PARAMS,)
         Parameter vector.
@@ -77,7 +102,7 @@ def dynamics_at(y, thetadot, p):
 
     Parameters
     ----------
-    y : ndarray, shape (11,)
+    y : ndarray, shape (11,) or (13,) (Coulomb contact)
         State; its THETADOT slot is not read (the integrator keeps theta''s knee
         coordinate there, :mod:`.coordinates`).
     thetadot : float
@@ -94,11 +119,13 @@ def dynamics_at(y, thetadot, p):
     force : tuple of 3 floats
         Reaction force on the disk at P, (Fx, Fy, Fz), N.
     power : float
-        Power dissipated by the friction moments, rolling resistance, the air layer and
-        structural damping, W (>= 0 while Fz >= 0).
+        Power dissipated by the friction moments, rolling resistance, the air layer, structural
+        damping and the contact's sliding, W (>= 0 while Fz >= 0).
     hold : float
         With the exact friction law while theta' sticks (``p[STICK1] == 1``): the moment about
         a1 that holds theta'' = 0, over d1 (stick lasts while |hold| <= 1); else 0.
+    slip_rate : tuple of 2 floats
+        d/dt of the slip (SLIP_X, SLIP_Y), m/s^2, floor frame (0, 0 under the rolling law).
 
     Notes
     -----
@@ -107,7 +134,10 @@ def dynamics_at(y, thetadot, p):
     r1' and F depends on phi, and there the generalized mass matrix couples only phi'' with
     psi'' and theta'' with w1'' (block diagonal once ordered (phi, psi | theta, w1)): two 2 x 2
     solves (while theta' sticks, theta'' = 0 and w1'' follows from its own row); the entries
-    and loads, per unit mass, were reduced with sympy (sin^2 + cos^2 = 1).
+    and loads, per unit mass, were reduced with sympy (sin^2 + cos^2 = 1). Coulomb contact adds
+    a slip row to each block (G's acceleration along a1 to the first, along a2 to the second),
+    eliminated in closed form; where phi', psi' met G's horizontal inertia they now meet only
+    its rotational inertia about G.
     ``tests/derivation.py`` derives the same motion independently, from the paper's
     energies with the constraint multipliers.
     """
@@ -138,7 +168,7 @@ def dynamics_at(y, thetadot, p):
     air = air_layer_damping(p[AIR], r, st)
     s1 += air * om1
     s2 += air * om2
-    lever = p[ROLLING] * rolling_direction(om1, om2, width) if p[ROLLING] != 0.0 else 0.0
+    lever = p[ROLLING] * smooth_direction(om1, om2, width) if p[ROLLING] != 0.0 else 0.0
 
     # Generalized mass per unit mass (in metres squared; metres for the w1 coupling, 1 for w1
     # itself) and loads per unit mass (generalized force minus the inertia forces at u' = 0).
@@ -157,45 +187,83 @@ def dynamics_at(y, thetadot, p):
     else:  # the rigid disk: w1'' = 0 decouples from the three rotations
         m31, m33, l3 = 0.0, 1.0, 0.0
 
-    # The theta row first: Fz depends on theta'' and w1'' alone, and rolling resistance's moment
-    # about a1, lever * Fz * om1, feeds back into them linearly (solved in closed form).
-    if stick:  # theta'' = 0: the theta row decouples, d1 supplies what it takes
-        ddth = 0.0
-        ddw = l3 / m33
-        hold = m * (l1 - m31 * ddw) / p[D1]
+    # Coulomb contact: the slip s = (s1, s2) of the material point at P (turned frame) is free,
+    # r1' = rho x omega + s; its rows are Newton's m a_G . a_i = F_i with F = -mu Fz s / |s|
+    # (regularised), and a_G gains (sigma1, sigma2), the slip's rate in the floor frame (turned
+    # components), which the rolling rows see through G's partial velocities: (cx0, cx2) of
+    # phi', psi' along a1 and (cy1, cy3) of theta', w1' along a2 (0 under the rolling law, where
+    # the slip rows are absent). Eliminating sigma leaves the same two blocks.
+    sphi, cphi = math.sin(y[PHI]), math.cos(y[PHI])
+    coulomb = p[CONTACT] == COULOMB
+    if coulomb:
+        sl1 = cphi * y[SLIP_X] + sphi * y[SLIP_Y]
+        sl2 = cphi * y[SLIP_Y] - sphi * y[SLIP_X]
+        grip = -p[MU] * smooth_direction(sl1, sl2, p[SLIP_WIDTH])
+        c1, c2 = grip * sl1, grip * sl2  # the horizontal reaction per newton of Fz
+        cx0, cx2, cy1 = -dzg, -r, dyg
+        cy3 = -0.5 * st if flexible else 0.0
     else:
-        det_b = m11 * m33 - m31 * m31
-        ddth = (m33 * l1 - m31 * l3) / det_b
-        ddw = (m11 * l3 - m31 * l1) / det_b
-        hold = 0.0
-    fz = vertical_reaction(m, g, st, ct, dyg, dzg, dth, dw, ddth, ddw)
-    if lever != 0.0 and fz > 0.0:  # no load, no resistance (Fz <= 0 ends the run as lift-off)
-        if not stick:  # Fz = Fz0 + (lever om1 Fz / det_b) (0.5 cos(theta) m31 - dzg m33)
-            k1 = lever * om1
-            fz /= 1.0 + k1 * (dzg * m33 - 0.5 * ct * m31) / det_b
-            ddth -= m33 * k1 * fz / (m * det_b)
-            ddw += m31 * k1 * fz / (m * det_b)
-            s1 += k1 * fz
+        sl1 = sl2 = c1 = c2 = cx0 = cx2 = cy1 = cy3 = 0.0
+    ax0 = dphi * (2.0 * r * st * dth + ct * dth * w1 + st * dw)  # a_G . a1 and a_G . a2 at u' = sigma = 0
+    ay0 = -(dphi * dphi + dth * dth) * dzg - r * dphi * dpsi - ct * dth * dw
+
+    # The theta row first: Fz depends on theta'' and w1'' alone, and the loads that scale with Fz
+    # (rolling resistance's moment about a1, lever * Fz * om1, and Coulomb's F2) feed back into
+    # them linearly: x + y Fz / m, with Fz solved in closed form.
+    k1 = lever * om1
+    q1, q3 = l1 + cy1 * ay0, l3 + cy3 * ay0      # loads at Fz = 0...
+    e1, e3 = -k1 - cy1 * c2, -cy3 * c2            # ...and per unit Fz / m
+    b11, b13, b33 = m11 - cy1 * cy1, m31 - cy1 * cy3, m33 - cy3 * cy3
+    if stick:  # theta'' = 0: the theta row decouples, d1 supplies what it takes
+        x1, x3 = 0.0, q3 / b33
+        y1, y3 = 0.0, e3 / b33
+    else:
+        det_b = b11 * b33 - b13 * b13
+        x1, x3 = (b33 * q1 - b13 * q3) / det_b, (b11 * q3 - b13 * q1) / det_b
+        y1, y3 = (b33 * e1 - b13 * e3) / det_b, (b11 * e3 - b13 * e1) / det_b
+    fz = vertical_reaction(m, g, st, ct, dyg, dzg, dth, dw, x1, x3)
+    load = 0.0  # Fz / m where loads scale with it
+    if fz > 0.0 and (lever != 0.0 or coulomb):  # no load, no resistance (Fz <= 0 ends the run as lift-off)
+        fz /= 1.0 - (dzg * y1 + 0.5 * ct * y3)
+        load = fz / m
+        s1 += k1 * fz
         s2 += lever * om2 * fz
-    power = s1 * om1 + s2 * om2 + s3 * om3 + beta * dw * dw
+    else:
+        c1 = c2 = 0.0
+    ddth, ddw = x1 + y1 * load, x3 + y3 * load
+    hold = m * (q1 + e1 * load - b13 * ddw) / p[D1] if stick else 0.0
+    power = s1 * om1 + s2 * om2 + s3 * om3 + beta * dw * dw - fz * (c1 * sl1 + c2 * sl2)
 
     l0 = (dth * (0.5 * rr * st * dpsi + dphi * (2.5 * rr * ct * st + r * w1 * (2.0 * ct * ct - 1.0)
                                                  - 2.0 / 3.0 * ct * st * w1 * w1))
           + dphi * dw * st * (r * ct - 2.0 / 3.0 * st * w1) - s3 / m)
     l2 = dphi * (dth * (2.5 * rr * st + r * ct * w1) + r * st * dw) + (s2 * st - s3 * ct) / m
-    det_a = rr * st * st * (0.375 * rr + 0.25 * w1 * w1)  # m00 m22 - m20^2, without the cancellation
+    if coulomb:  # sigma1 = F1 / m - ax0 - cx0 phi'' - cx2 psi'' eliminated: the rotational inertia about G
+        rest = c1 * fz / m - ax0
+        l0 -= cx0 * rest
+        l2 -= cx2 * rest
+        m00, m20, m22 = 0.25 * rr * (ct * ct + 1.0) + st * st * w1 * w1 / 12.0, 0.5 * rr * ct, 0.5 * rr
+        det_a = rr * st * st * (0.125 * rr + w1 * w1 / 24.0)
+    else:
+        det_a = rr * st * st * (0.375 * rr + 0.25 * w1 * w1)  # m00 m22 - m20^2, without the cancellation
     ddphi = (m22 * l0 - m20 * l2) / det_a
     ddpsi = (m00 * l2 - m20 * l0) / det_a
 
-    # r1' and the reaction F = m a_G + m g e_z in the turned frame, then turned by phi.
-    v0, v1, v2 = -r * (ct * dphi + dpsi), -r * st * dth, r * ct * dth
-    f0 = m * (dphi * (2.0 * r * st * dth + ct * dth * w1 + st * dw) - ddphi * dzg - r * ddpsi)
-    f1 = m * (ddth * dyg - (dphi * dphi + dth * dth) * dzg - r * dphi * dpsi - ct * dth * dw - 0.5 * st * ddw)
-    f2 = fz
-    sphi, cphi = math.sin(y[PHI]), math.cos(y[PHI])
+    # r1' and the reaction F = m a_G + m g e_z in the turned frame, then turned by phi; under Coulomb
+    # the horizontal reaction is the law's, and the slip's rate is (sigma1, sigma2) turned by phi.
+    v0, v1, v2 = -r * (ct * dphi + dpsi) + sl1, -r * st * dth + sl2, r * ct * dth
+    if coulomb:
+        f0, f1 = c1 * fz, c2 * fz
+        sigma1 = f0 / m - ax0 - cx0 * ddphi - cx2 * ddpsi
+        sigma2 = f1 / m - ay0 - cy1 * ddth - cy3 * ddw
+    else:
+        f0 = m * (ax0 - ddphi * dzg - r * ddpsi)
+        f1 = m * (ay0 + ddth * dyg - 0.5 * st * ddw)
+        sigma1 = sigma2 = 0.0
     velocity = (cphi * v0 - sphi * v1, sphi * v0 + cphi * v1, v2)
-    force = (cphi * f0 - sphi * f1, sphi * f0 + cphi * f1, f2)
-    return (ddphi, ddth, ddpsi, ddw), velocity, force, power, hold
+    force = (cphi * f0 - sphi * f1, sphi * f0 + cphi * f1, fz)
+    slip_rate = (cphi * sigma1 - sphi * sigma2, sphi * sigma1 + cphi * sigma2)
+    return (ddphi, ddth, ddpsi, ddw), velocity, force, power, hold, slip_rate
 
 
 @kernel
@@ -238,7 +306,7 @@ def rhs(t, y, p, dydt):
     (:mod:`.coordinates`: u' = theta'' du/dtheta'); ``t`` is unused (autonomous).
     """
     dth = knee_rate(y[THETADOT], p)
-    udot, velocity, _, power, _ = dynamics_at(y, dth, p)
+    udot, velocity, _, power, _, slip_rate = dynamics_at(y, dth, p)
     dydt[X1] = velocity[0]
     dydt[Y1] = velocity[1]
     dydt[PHI] = y[PHIDOT]
@@ -250,6 +318,9 @@ def rhs(t, y, p, dydt):
     dydt[PSIDOT] = udot[2]
     dydt[W1DOT] = udot[3]
     dydt[DISSIPATED] = power
+    if p[CONTACT] == COULOMB:
+        dydt[SLIP_X] = slip_rate[0]
+        dydt[SLIP_Y] = slip_rate[1]
 
 
 @kernel
@@ -288,8 +359,10 @@ def friction_switch(y, p, i, hold):
 
 
 #: State components the rates depend on: x1, y1 (translation), psi (the disk is round) and
-#: the dissipated work enter none, so the Rosenbrock Jacobian skips their columns.
+#: the dissipated work enter none, so the Rosenbrock Jacobian skips their columns; under Coulomb
+#: contact the slip's enter too.
 JACOBIAN_COLUMNS = np.array([PHI, THETA, W1, PHIDOT, THETADOT, PSIDOT, W1DOT], dtype=np.int64)
+SLIDING_JACOBIAN_COLUMNS = np.array([*JACOBIAN_COLUMNS, SLIP_X, SLIP_Y], dtype=np.int64)
 
 #: A Jacobian column is differenced with an increment that moves each friction rate
 #: (omega.a1, omega.a2, omega.a3 of Eq. 11) by at most this fraction of the smooth law's width...
@@ -313,7 +386,14 @@ def difference_limit(j, y, p):
     where no knee is in reach (the exact law, d_i = 0, rates far from zero, other states).
     omega_1's knee needs no limit where the integrator carries theta' as its knee
     coordinate (``p[KNEE] > 0``): there it spans c, not w (:mod:`.coordinates`).
+
+    The slip's components (Coulomb contact): within ``KNEE_REACH`` slip widths of zero,
+    ``KNEE_DIFFERENCE`` x the slip width.
     """
+    if j == SLIP_X or j == SLIP_Y:
+        width = p[SLIP_WIDTH]
+        near = math.hypot(y[SLIP_X], y[SLIP_Y]) < KNEE_REACH * width
+        return KNEE_DIFFERENCE * width if near else np.inf
     if p[SIGN_LAW] == EXACT or not (j == THETADOT or j == PHIDOT or j == PSIDOT or j == THETA):
         return np.inf  # no knee, or a state no friction rate depends on
     width = p[SIGN_WIDTH]
@@ -347,6 +427,8 @@ def mechanical_energy(y, p):
     om = angular_velocity(a1, n, y[PHIDOT], y[THETADOT], y[PSIDOT])
     h_dot = add(scale(w1, cross(om, n)), scale(dw, n))
     v_g = add(cross(rho, om), scale(0.5, h_dot))
+    if p[CONTACT] == COULOMB:
+        v_g = add(v_g, (y[SLIP_X], y[SLIP_Y], 0.0))
     i1 = 0.25 * m * radius * radius
     kinetic = 0.5 * m * dot(v_g, v_g) + m / 24.0 * dot(h_dot, h_dot) + 0.5 * i1 * (dot(om, om) + dot(om, n) ** 2)
     z1 = radius * math.sin(y[THETA])
@@ -372,7 +454,7 @@ def observe(Y, p):
 
     Parameters
     ----------
-    Y : ndarray, shape (n_samples, 11)
+    Y : ndarray, shape (n_samples, 11 or 13)
         Sampled states.
     p : ndarray
         Parameter vector.

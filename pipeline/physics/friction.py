@@ -27,6 +27,9 @@ from .._numba_cache import kernel
 SIGN_LAWS = ("smooth", "exact")
 SMOOTH, EXACT = range(2)
 DEFAULT_WIDTH = 1e-7  # rad/s
+#: Default regularisation width of Coulomb contact's slip direction, m/s
+#: (:func:`smooth_direction`; convergence measured in ``docs/model.md``, "Coulomb contact").
+DEFAULT_SLIP_WIDTH = 1e-6
 #: |x| / width from which tanh rounds to +-1 exactly (tanh(19.1) already does, in float64).
 SATURATION = 20.0
 
@@ -42,3 +45,14 @@ def smooth_sign(x, width):
     if abs(z) >= SATURATION:
         return math.copysign(1.0, z)
     return math.tanh(z)
+
+
+@kernel
+def smooth_direction(x, y, width):
+    """tanh(|v| / width) / |v| of the plane vector v = (``x``, ``y``), 1/(units of v): times v, its
+    unit direction regularised over ``width`` like sgn() (1 / width at v = 0). Rolling resistance
+    opposes the rolling rate along it, Coulomb friction the slip velocity."""
+    size = math.hypot(x, y)
+    if size == 0.0:
+        return 1.0 / width
+    return smooth_sign(size, width) / size

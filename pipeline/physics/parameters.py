@@ -21,7 +21,16 @@ STICK1 = 15       # exact law: 1 while theta' sticks at 0 (d1 holds it), else 0
 KNEE = 16         # c of theta''s knee coordinate, rad/s (0: the integrator carries theta'; see coordinates)
 ROLLING = 17      # delta, rolling-resistance lever arm, m (a moment delta Fz against the rolling rate)
 AIR = 18          # mu_air, viscosity of the air layer under the disk, Pa s (Moffatt's law)
-N_PARAMS = 19
+CONTACT = 19      # contact law code, see CONTACT_LAWS
+MU = 20           # Coulomb friction coefficient of the contact (the coulomb law)
+SLIP_WIDTH = 21   # regularisation width of the slip direction, m/s (the coulomb law)
+N_PARAMS = 22
+
+#: Contact laws, by code: ``rolling`` (the paper: P never slips, the horizontal reaction is a
+#: multiplier) and ``coulomb`` (P slides once the reaction leaves the friction cone; the slip
+#: velocity is a state and the horizontal reaction -mu Fz s / |s|, regularised over SLIP_WIDTH).
+CONTACT_LAWS = ("rolling", "coulomb")
+ROLLING_CONTACT, COULOMB = range(2)
 
 #: Fidelity levels, by code: ``flexible`` integrates all seven coordinates; ``quasistatic``
 #: and ``rigid`` integrate the rigid disk (w1 = w1' = 0 in the dynamics, no stiff bending mode
@@ -30,8 +39,10 @@ N_PARAMS = 19
 MODELS = ("flexible", "quasistatic", "rigid")
 FLEXIBLE, QUASISTATIC, RIGID = range(3)
 
-# State vector y: rigid angles, bending mode, their rates, and the work dissipated so far.
+# State vector y: rigid angles, bending mode, their rates, and the work dissipated so far; under
+# Coulomb contact (only) two more, the velocity of the material point at P (the slip, m/s, floor frame).
 # x1, y1 are integrated; z1 = R sin(theta) is not. The integrator carries theta' in slot
 # THETADOT as its knee coordinate (pipeline.physics.coordinates; theta' itself when KNEE = 0).
-X1, Y1, PHI, THETA, PSI, W1, PHIDOT, THETADOT, PSIDOT, W1DOT, DISSIPATED = range(11)
-N_STATE = 11
+X1, Y1, PHI, THETA, PSI, W1, PHIDOT, THETADOT, PSIDOT, W1DOT, DISSIPATED, SLIP_X, SLIP_Y = range(13)
+N_STATE = 11            # the rolling contact's state
+N_SLIDING_STATE = 13    # Coulomb contact's

@@ -8,8 +8,8 @@ power and their late-time asymptotics.
 
 * Rolling resistance (lever arm delta, m): the contact's pressure centre moves ahead of P by
   delta, a moment of magnitude delta Fz against omega_t, ``-delta Fz omega_t / |omega_t|``
-  (power delta Fz |omega_t|). The direction is regularised like sgn() in Eq. (11),
-  ``tanh(|omega_t| / width) / |omega_t|``.
+  (power delta Fz |omega_t|). The direction is regularised like sgn() in Eq. (11)
+  (:func:`pipeline.physics.friction.smooth_direction`).
 * Air layer (viscosity mu, Pa s): Moffatt's (2000) lubrication estimate of the squeeze flow
   in the gap of height ~ R theta, a viscous moment ``-c(theta) omega_t`` with
   ``c = (pi / 4) mu R^3 / sin^3(theta)`` (N m s), whose power c |omega_t|^2 in steady small-angle
@@ -19,20 +19,9 @@ power and their late-time asymptotics.
 import math
 
 from .._numba_cache import kernel
-from .friction import smooth_sign
 
 #: Moffatt's prefactor: c(theta) = AIR_LAYER mu R^3 / sin^3(theta).
 AIR_LAYER = 0.25 * math.pi
-
-
-@kernel
-def rolling_direction(om1, om2, width):
-    """tanh(|omega_t| / width) / |omega_t|, 1/(rad/s): times omega_t, the unit direction of the
-    rolling rate, regularised over ``width`` (rad/s) like sgn(); 1 / width at omega_t = 0."""
-    rate = math.hypot(om1, om2)
-    if rate == 0.0:
-        return 1.0 / width
-    return smooth_sign(rate, width) / rate
 
 
 @kernel

@@ -28,7 +28,7 @@ import numpy as np
 from scipy import stats
 
 from ..analysis.frequencies import rigid_nutation_ratio
-from ..analysis.material import compare_material, material_pairs
+from ..analysis.material import compare_material, material_difference, material_pairs
 from ..physics.kinematics import contact_path
 from ..stages.common import model_used
 
@@ -82,6 +82,11 @@ GROWTH_WINDOWS = 10
 LATE_FRACTION = 0.25
 #: Rolling resistance of steel on steel as a lever arm, m (~0.5 mm or less).
 STEEL_ROLLING_LEVER_M = 5e-4
+#: Scene keys in which the reference's sliding twin may differ from it: the contact law, and what the
+#: later stages read (the motion is the same until the contact slides).
+CONTACT_TWIN_KEYS = ("contact", "analysis", "audio")
+#: Slipping "ends the motion abruptly" when it brings the stop forward by at least this share of the run.
+ABRUPT_MIN = 0.01
 
 THRESHOLDS = {
     "VALUE_TOL": (VALUE_TOL, "a ratio within this relative distance of its reference holds in value"),
@@ -99,6 +104,8 @@ THRESHOLDS = {
     "LOUDER_MIN": (LOUDER_MIN, "softer over stiffer forced amplitude, at least ('vibrates more')"),
     "TRACKED_MIN_FRACTION": (TRACKED_MIN_FRACTION,
                              "share of the nonsteady frames from which on it agrees with the reference, at least"),
+    "ABRUPT_MIN": (ABRUPT_MIN, "stop brought forward by Coulomb contact, share of the rolling run's, at least "
+                               "('slipping ends the motion')"),
 }
 
 STRUCTURAL_NOTES = (
@@ -149,7 +156,8 @@ def paper_claims(runs, *, comparisons=()):
 
 
 def identify_scenes(runs):
-    """The role of each scene: reference, softer twin, nonsteady, conservative.
+    """The role of each scene: reference, softer twin, sliding twin (the reference under Coulomb
+    contact), nonsteady, conservative; all but the sliding twin roll, as the paper's disk does.
 
     Parameters
     ----------
@@ -169,7 +177,8 @@ def identify_scenes(runs):
         return min(names, key=lambda n: (n != role, -scenes[n]["disk"]["E"],
                                          -(runs[n]["run"].get("t_stop_s") or 0.0), list(scenes).index(n)))
 
-    flexible = [n for n, entry in runs.items() if model_used(entry["run"]) == "flexible"]
+    flexible = [n for n, entry in runs.items() if model_used(entry["run"]) == "flexible"
+                and (scenes[n].get("contact") or {}).get("law", "rolling") == "rolling"]  # the paper's model
     lossy = [n for n in flexible if _dissipative(scenes[n])]
     reference = pick("pseudosteady", (n for n in lossy if scenes[n]["initial"]["kind"] == "pseudosteady"))
     softer = None
@@ -178,9 +187,16 @@ def identify_scenes(runs):
                  if reference in (a, b)]
         twins = [n for n in twins if scenes[n]["disk"]["E"] < scenes[reference]["disk"]["E"]]
         softer = twins[0] if twins else None
+    sliding = None
+    if reference is not None:  # the reference under Coulomb contact: the motion the same but for the contact
+        twins = [n for n in scenes if n != reference and (scenes[n].get("contact") or {}).get("law") == "coulomb"
+                 and all(path.split(".")[0] in CONTACT_TWIN_KEYS
+                         for path in material_difference(scenes[reference], scenes[n]))]
+        sliding = twins[0] if twins else None
     return {
         "reference": reference,
         "softer": softer,
+        "sliding": sliding,
         "nonsteady": pick("nonsteady", (n for n in lossy if scenes[n]["initial"]["kind"] == "axis_spin")),
         "conservative": pick("conservative", (n for n in flexible if not _dissipative(scenes[n])
                                               and scenes[n]["initial"]["kind"] == "pseudosteady")),
@@ -643,12 +659,39 @@ def _claim_slip_ends(ctx):
     if "stop_reason" in analysis:
         row.numbers["stop_reason"] = analysis["stop_reason"]
         row.units["stop_reason"] = "name"
-    onsets = ", ".join(f"{v if v is not None else 'never'} s for mu = {k}"
+    onsets = ", ".join(f"{f'{v} s' if v is not None else 'never'} for mu = {k}"
                        for k, v in (contact.get("slip_onset_s") or {}).items())
-    why = "The model's contact rolls by constraint: it cannot slip, so slipping cannot end its motion."
-    if onsets:
-        why += f" A contact with friction coefficient mu would start slipping (|F_t| > mu Fz) at {onsets}."
-    return row.done(UNTESTABLE, why)
+    twin = ctx.entry("sliding")
+    if twin is None:
+        why = ("The model's contact rolls by constraint: it cannot slip, so slipping cannot end its motion "
+               "(no scene runs the reference under Coulomb contact).")
+        if onsets:
+            why += f" A contact with friction coefficient mu would start slipping (|F_t| > mu Fz) at {onsets}."
+        return row.done(UNTESTABLE, why)
+    row.scenes.append(ctx.roles["sliding"])
+    run, sliding = twin["run"], twin["run"].get("contact") or {}
+    stop = row.put("rolling_stop_s", ctx.entry("reference")["run"].get("t_stop_s"), "s")
+    slid_stop = row.put("coulomb_stop_s", run.get("t_stop_s"), "s")
+    row.numbers["coulomb_stop_reason"], row.units["coulomb_stop_reason"] = run.get("stop_reason"), "name"
+    mu = row.put("coulomb_mu", sliding.get("mu"))
+    first = row.put("first_slide_s", sliding.get("first_slide_s"), "s (null: never)", optional=True)
+    share = row.put("sliding_fraction", sliding.get("sliding_fraction"))
+    traj = twin.get("trajectory")
+    work = sliding.get("sliding_work_J")
+    total = float(np.asarray(traj["dissipated"])[-1]) if traj is not None and "dissipated" in traj else None
+    work_share = row.put("sliding_work_share", _ratio(work, total))
+    shift = row.put("stop_brought_forward", None if stop is None or slid_stop is None else (stop - slid_stop) / stop)
+    lacking = row.lacking(["rolling_stop_s", "coulomb_stop_s", "stop_brought_forward", "sliding_fraction"],
+                          "needs the sliding twin's run record")
+    if lacking:
+        return lacking
+    verdict = HOLDS if shift >= ABRUPT_MIN or run.get("stop_reason") == "liftoff" else FAILS
+    slid = (f"slides from {_g(first)} s on, {_g(100 * share)} % of the run, and its sliding takes "
+            f"{_g(100 * work_share) if work_share is not None else 'an unmeasured share'} % of the dissipated work"
+            if first is not None else "never slides")
+    return row.done(verdict, f"Under Coulomb contact with mu = {_g(mu)} the reference {slid}; it stops "
+                             f"({run.get('stop_reason')}) at {_g(slid_stop, 6)} s against {_g(stop, 6)} s rolling: "
+                             f"{_g(100 * shift, 2)} % earlier.")
 
 
 def _claim_circle(ctx):

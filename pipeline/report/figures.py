@@ -174,11 +174,18 @@ def ratio_track(t, tracks, *, title):
     return fig
 
 
-def contact_diagnostics(t, ratio, fz_t, fz, *, mu, slip_onset, liftoff_s, min_normal):
-    """|F_t|/Fz against each mu with the slip onsets, and Fz with its minimum / lift-off."""
+def contact_diagnostics(t, ratio, fz_t, fz, *, mu, slip_onset, liftoff_s, min_normal, sliding=None):
+    """|F_t|/Fz against each mu with the slip onsets, and Fz with its minimum / lift-off; under
+    Coulomb contact (``sliding``: :func:`pipeline.analysis.contact.sliding_phases`) the sliding
+    segments shaded, where |F_t|/Fz is the contact's own mu."""
     fig = Figure(figsize=(9.0, 5.5), layout="constrained")
     top, bottom = fig.subplots(2, 1, sharex=True)
-    top.plot(t, ratio, lw=0.6, label="|F_t| / Fz (friction rolling needs)")
+    for k, (start, end) in enumerate((sliding or {}).get("segments", [])):
+        for ax in (top, bottom):
+            ax.axvspan(start, end, color="tab:orange", alpha=0.2, lw=0,
+                       label=f"sliding: {sliding['sliding_s']:.3g} s in {sliding['n_segments']} segment(s)"
+                       if k == 0 and ax is top else None)
+    top.plot(t, ratio, lw=0.6, label="|F_t| / Fz (friction rolling needs)" if sliding is None else "|F_t| / Fz")
     for m in mu:
         line = top.axhline(m, ls="--", lw=0.8)
         onset = slip_onset.get(f"{m:g}")

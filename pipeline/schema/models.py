@@ -2,7 +2,7 @@
 
 A scene is :class:`Scene`: the disk (:class:`Disk`), its dissipation
 (:class:`Dissipation`), how the run starts (one of :data:`InitialStart`, chosen by
-``kind``), the treatment of sgn() (:class:`Friction`), the integrator
+``kind``), the treatment of sgn() (:class:`Friction`), the contact law (:class:`Contact`), the integrator
 (:class:`Solver`), and the free-form ``analysis`` and ``audio`` settings the later
 stages read. Each field's description is the fix shown when its value is wrong; each
 default is written here once. The models are frozen pydantic dataclasses
@@ -18,16 +18,16 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import Field, TypeAdapter, field_validator, model_validator
 
 from ..integrate.rk import METHODS as SOLVER_METHODS
-from ..physics.friction import DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH, SIGN_LAWS
+from ..physics.friction import DEFAULT_SLIP_WIDTH, DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH, SIGN_LAWS
 from ..physics.initial import rolling_velocity
-from ..physics.parameters import MODELS
+from ..physics.parameters import CONTACT_LAWS, MODELS
 from .errors import invalid, show
 from .types import Block, Free, NonNegative, Positive, Real, Whole, block, field, vector
 from .walk import fields_of, tag
 
 __all__ = [
-    "DEFAULT_SIGN_WIDTH", "INITIAL_KINDS", "MODELS", "SCENE_MODELS", "SIGN_LAWS", "THICK_DISK_RATIO",
-    "AxisSpinStart", "Disk", "Dissipation", "Friction", "Initial", "InitialStart", "PseudosteadyStart",
+    "CONTACT_LAWS", "DEFAULT_SIGN_WIDTH", "DEFAULT_SLIP_WIDTH", "INITIAL_KINDS", "MODELS", "SCENE_MODELS", "SIGN_LAWS", "THICK_DISK_RATIO",
+    "AxisSpinStart", "Contact", "Disk", "Dissipation", "Friction", "Initial", "InitialStart", "PseudosteadyStart",
     "Scene", "Solver", "Start", "StateStart",
 ]
 
@@ -129,6 +129,8 @@ class _Tilted(Start):
     P: vector(2) = field("give the initial contact point on the floor as [x, y] in m, e.g. [1, 1]", (0.0, 0.0))
     phi_deg: Real = field("give the precession angle phi in degrees, e.g. 0", 0.0)
     psi_deg: Real = field("give the spin angle psi in degrees, e.g. 0", 0.0)
+    slip: vector(2) = field("give the contact point's initial sliding velocity [vx, vy] in m/s (contact law "
+                            "coulomb), e.g. [0, 0]", (0.0, 0.0))
 
     @field_validator("phi_deg", "psi_deg")
     @classmethod
@@ -208,6 +210,25 @@ class Friction(Block):
 
 
 @block
+class Contact(Block):
+    """The contact law at P: ``rolling`` (the paper: P never slips) or ``coulomb`` (P slides while the
+    reaction would leave the friction cone |F_t| <= mu Fz; the sliding force -mu Fz s / |s| is
+    regularised over a slip speed ``width``, m/s)."""
+
+    law: Literal[CONTACT_LAWS] = field(f"give one of {_choices(CONTACT_LAWS)}", "rolling")
+    mu: Positive | None = field("give the contact's friction coefficient, in (0, 10], e.g. 0.3 for a coin on "
+                                "wood (law coulomb needs it)", None, le=10.0, rule="in (0, 10]")
+    width: Positive = field(f"give the slip-speed regularisation width in m/s, from 1e-12 to 1, e.g. "
+                            f"{DEFAULT_SLIP_WIDTH:g}", DEFAULT_SLIP_WIDTH, ge=1e-12, le=1.0, rule="in [1e-12, 1]")
+
+    @model_validator(mode="after")
+    def _coefficient(self) -> Contact:
+        if self.law == "coulomb" and self.mu is None:
+            raise invalid("is missing; law coulomb slides beyond mu Fz", fix="give mu, e.g. 0.3", path="mu")
+        return self
+
+
+@block
 class Solver(Block):
     """Integrator settings: rtol, fs (Hz; None = chosen from the disk and model:
     :func:`pipeline.simulation.sample_rate`), stop angle (deg), step cap,
@@ -256,6 +277,8 @@ class Scene(Block):
                                   "and the fields it needs")
     t_end: Positive = field("give the simulated time in s, > 0, e.g. 16")
     friction: Friction = field("give a mapping with sign and width", Friction())
+    contact: Contact = field("give a mapping with law (rolling or coulomb), and for coulomb mu and optionally width",
+                             Contact())
     solver: Solver = field("give a mapping with rtol, fs, theta_min_deg, max_steps, method", Solver())
     mu: vector(None, Positive) = field("give a list of friction coefficients > 0, e.g. [0.2, 0.3, 0.5]",
                                        (0.2, 0.3, 0.5))
@@ -289,6 +312,10 @@ class Scene(Block):
                 raise invalid(f"must be > -R cos(theta)/6 = {bound:.6g} m (R = {R:g} m, theta_deg = "
                               f"{start.theta_deg:g}) for a pseudosteady start, got {show(start.b)}",
                               fix="raise b above that bound (e.g. 0)", path="initial.b")
+        sliding = self.contact.law == "coulomb"
+        if start.slip is not None and any(start.slip) and not sliding:
+            raise invalid(f"is {list(start.slip)} m/s, but contact.law rolling never slips",
+                          fix="set contact.law: coulomb (with mu), or leave the slip out", path="initial.slip")
         elif start.kind == "state":
             q, qdot = start.q, start.qdot
             z1 = R * math.sin(q[4])
@@ -297,11 +324,13 @@ class Scene(Block):
                               fix=f"set q[2] to {z1!r} (R = {R!r} m, theta = q[4] = {q[4]!r} rad)",
                               path="initial.q[2]")
             velocity = rolling_velocity(q[3], q[4], qdot[3:6], R)
-            mismatch = max(abs(a - b) for a, b in zip(qdot[:3], velocity))
+            checked = (2,) if sliding else (0, 1, 2)  # under coulomb, the horizontal mismatch is the slip
+            mismatch = max(abs(qdot[i] - velocity[i]) for i in checked)
             if mismatch > VELOCITY_TOLERANCE * (R * max(abs(r) for r in qdot[3:6]) + 1e-300):
-                raise invalid(f"x1', y1', z1' = {list(qdot[:3])} m/s break the rolling constraint",
-                              fix=f"set them to {[float(v) for v in velocity]} (r1' = rho x omega)",
-                              path="initial.qdot[0:3]")
+                what = "z1' breaks the floor constraint" if sliding else "x1', y1', z1' break the rolling constraint"
+                raise invalid(f"{what}: {list(qdot[:3])} m/s",
+                              fix=f"set them to {[float(v) for v in velocity]} (r1' = rho x omega"
+                                  f"{'; x1, y1 may add a slip' if sliding else ''})", path="initial.qdot[0:3]")
         return self
 
     @model_validator(mode="after")

@@ -60,7 +60,8 @@ def run_analyze(run_dir, *, scene=None, out_dir=None):
         analyses = requested_analyses(scene)
         out_dir = prepare_output_dir(out_dir or run_dir)
         ran = dataclasses.replace(scene, model=model_used(record))
-        result = measure(signals, ran, record["fs_hz"], analyses=analyses, solver=record["solver"])
+        result = measure(signals, ran, record["fs_hz"], analyses=analyses, solver=record["solver"],
+                         contact=record.get("contact"))
         summary = {"scene": scene.name, "input_digest": analysis_digest(scene, record),
                    "stop_reason": record["stop_reason"], "t_stop_s": record["t_stop_s"],
                    "trajectory_digest": (record.get("files") or {}).get(TRAJECTORY), **result.summary}

@@ -157,7 +157,8 @@ def _draw(name, s, record, tracks, summary, run_dir):
         contact = summary["contact"]
         return figures.contact_diagnostics(tracks["contact_t"], tracks["friction_ratio"], t, s["Fz"], mu=scene["mu"],
                                            slip_onset=contact["slip_onset_s"], liftoff_s=contact["liftoff_s"],
-                                           min_normal=(contact["min_normal_t"], contact["min_normal_N"]))
+                                           min_normal=(contact["min_normal_t"], contact["min_normal_N"]),
+                                           sliding=contact.get("sliding"))
     return _wav_spectrogram(name, run_dir)
 
 

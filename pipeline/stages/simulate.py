@@ -2,7 +2,7 @@
 import numpy as np
 
 from ..io import folder_lock, write_json, write_npz
-from ..simulation import SIGNALS, check_working_memory, simulate
+from ..simulation import check_working_memory, simulate, stored_signals
 from .common import RUN, TRAJECTORY, package_version, prepare_output_dir, simulation_digest, vouch
 
 
@@ -40,16 +40,18 @@ def run_simulate(scene, out_dir, *, fs=None, progress=None):
             "t_stop_s": traj.t_stop,
             "solver": traj.stats,
             "checks": traj.checks,
+            "contact": traj.contact,
             "units": {"t": "s", "x1": "m", "y1": "m", "z1": "m", "phi": "rad", "theta": "rad", "psi": "rad",
                       "w1": "m", "phidot": "rad/s", "thetadot": "rad/s", "psidot": "rad/s", "w1dot": "m/s",
-                      "Fx": "N", "Fy": "N", "Fz": "N", "energy": "J", "dissipated": "J"},
+                      "Fx": "N", "Fy": "N", "Fz": "N", "energy": "J", "dissipated": "J", "slip_x": "m/s",
+                      "slip_y": "m/s"},
             "version": package_version(),
         }
         # run.json, the completion mark, is written last and vouches for the trajectory by its digest:
         # a run that fails or is killed in between leaves the previous pair, or a trajectory the
         # previous mark does not vouch for (which the next stage refuses), never a new mark.
         arrays = {name: stored(traj.signals[name], scene.solver.precision if name != "t" else "float64")
-                  for name in SIGNALS}
+                  for name in stored_signals(scene)}
         record["stored"] = {name: str(values.dtype) for name, values in arrays.items()}
         write_npz(out_dir / TRAJECTORY, arrays)
         record = vouch(record, out_dir, TRAJECTORY)

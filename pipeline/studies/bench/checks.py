@@ -120,9 +120,9 @@ def _rhs_motion_twice(t, y, p, dydt):
     kept alive, the output unchanged): its extra run time over the real kernel is the
     in-situ cost of the dynamics times the evaluations. (Every result is kept: LLVM may inline the
     dynamics, and an unused result would be optimized away with the work that only it needs.)"""
-    udot, velocity, force, power, hold = _dynamics_at(y, physics.knee_rate(y[P.THETADOT], p), p)
+    udot, velocity, force, power, hold, slip_rate = _dynamics_at(y, physics.knee_rate(y[P.THETADOT], p), p)
     physics.rhs(t, y, p, dydt)
-    dydt[P.DISSIPATED] += 0.0 * (sum(udot) + sum(velocity) + sum(force) + power + hold)
+    dydt[P.DISSIPATED] += 0.0 * (sum(udot) + sum(velocity) + sum(force) + power + hold + sum(slip_rate))
 
 
 @kernel

@@ -35,8 +35,9 @@ def fuzz_scene(seed, index):
     (its valid range, open at the bound), half axis spin with |omega| 0.1-30 rad/s
     (log-uniform, either sign); d = (u1 45, u2 4.5, u3 1.5) N m and beta = u 200 kg/s scaled
     by m g R and m of the disk over the paper's; t_end 0.5-3 s; P, phi, psi random; on half the
-    scenes each, rolling resistance u 1e-3 R and an air layer of 1e-6-1e-3 Pa s (log-uniform, up to
-    50 times air's), drawn last so that the other draws stay those of the earlier box.
+    scenes each, rolling resistance u 1e-3 R, an air layer of 1e-6-1e-3 Pa s (log-uniform, up to
+    50 times air's) and Coulomb contact with mu 0.1-1, drawn last so that the other draws stay
+    those of the earlier box.
     """
     rng = np.random.default_rng([int(seed), int(index)])
     R = _loguniform(rng, 0.01, 1.0)
@@ -62,6 +63,8 @@ def fuzz_scene(seed, index):
     t_end = float(rng.uniform(0.5, 3.0))
     rolling = float(rng.uniform(0, 1e-3) * R) if rng.uniform() < 0.5 else 0.0
     air = _loguniform(rng, 1e-6, 1e-3) if rng.uniform() < 0.5 else 0.0
+    contact = ({"law": "coulomb", "mu": float(rng.uniform(0.1, 1.0))} if rng.uniform() < 0.5
+               else {"law": "rolling"})
     return {
         "model": "flexible",
         "disk": {"E": E, "rho": rho, "nu": nu, "R": R, "c": c},
@@ -70,6 +73,7 @@ def fuzz_scene(seed, index):
         "initial": initial,
         "t_end": t_end,
         "friction": {"sign": "smooth", "width": DEFAULT_SIGN_WIDTH},
+        "contact": contact,
         "solver": {"rtol": 1e-10, "fs": None, "theta_min_deg": 1.0, "max_steps": FUZZ_MAX_STEPS},
     }
 
@@ -119,7 +123,7 @@ def run_fuzz_scene(data, name="fuzz", *, analyze=True):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                summary = measure(traj.signals, scene, traj.fs, solver=traj.stats).summary
+                summary = measure(traj.signals, scene, traj.fs, solver=traj.stats, contact=traj.contact).summary
             rec["analysis"] = "ok" if not summary.get("skipped") else "skipped: " + ", ".join(summary["skipped"])
         except Exception as exc:  # noqa: BLE001 -- the analysis stage is stressed too
             rec["analysis"] = "crash"

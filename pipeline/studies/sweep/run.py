@@ -63,7 +63,8 @@ def run_scene(task):
             if analyses:
                 try:
                     ran = dataclasses.replace(scene, model=traj.model["used"])
-                    record.update(measure(traj.signals, ran, traj.fs, analyses=analyses, solver=traj.stats).summary)
+                    record.update(measure(traj.signals, ran, traj.fs, analyses=analyses, solver=traj.stats,
+                                          contact=traj.contact).summary)
                 except Exception as exc:  # noqa: BLE001 -- one scene's failure must not end the sweep
                     row["error"] = f"analysis: {type(exc).__name__}: {exc}"
                 skipped = record.get("skipped") or {}

@@ -1,0 +1,126 @@
+"""Coulomb contact: P slides once the reaction leaves the friction cone.
+
+* A vertical disk launched sliding in its plane without spin (the textbook case): the friction
+  -mu m g decelerates the centre and spins the disk up, v = v0 - mu g t and R |psi'| = 2 mu g t,
+  until it rolls at t* = v0 / (3 mu g) with v = 2 v0 / 3, having dissipated m v0^2 / 6.
+* A contact with friction to spare reproduces the rolling law (the slip stays within its width).
+* The scene schema refuses what the law cannot mean.
+"""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from pipeline.integrate import driver
+from pipeline.integrate.steppers import CompiledStepper
+from pipeline.physics import parameters as P
+from pipeline.scene import SceneError, scene_from_dict
+from pipeline.simulation import disk_loop, disk_problem, simulate, trajectory
+
+from conftest import real_disk
+
+MU, V0 = 0.3, 0.5   # -, m/s
+R, G = 0.0375, 9.81
+
+
+def _toy_coulomb(**changes):
+    return real_disk("toy", model="rigid", dissipation={"d": [0, 0, 0], "beta": 0},
+                     contact={"law": "coulomb", "mu": MU}, **changes)
+
+
+@pytest.fixture(scope="module")
+def launched():
+    """The toy standing vertical (theta = pi / 2 exactly: no gravity torque), sliding at V0 along a1."""
+    scene = _toy_coulomb(t_end=0.1, solver={"fs": 20000, "rtol": 1e-10})
+    problem = disk_problem(scene)
+    y0 = np.zeros(P.N_SLIDING_STATE)
+    y0[P.THETA] = 0.5 * math.pi
+    y0[P.SLIP_X] = V0  # phi = 0: a1 = e_x
+    problem = dataclasses.replace(problem, y0=y0)
+    sol = driver.run(problem, CompiledStepper(disk_loop(scene), method="auto", max_steps=10 ** 7))
+    return scene, trajectory(problem, sol)
+
+
+def test_sliding_disk_rolls_at_two_thirds(launched):
+    scene, run = launched
+    s = run.signals
+    t_star = V0 / (3 * MU * G)
+    sliding = s["t"] < 0.95 * t_star
+    rolling = s["t"] > 1.05 * t_star
+    assert sliding.sum() > 100 and rolling.sum() > 100
+    speed = s["x1dot"]
+    assert np.allclose(speed[sliding], V0 - MU * G * s["t"][sliding], rtol=0, atol=1e-8)
+    assert np.allclose(-R * s["psidot"][sliding], 2 * MU * G * s["t"][sliding], rtol=0, atol=1e-8)
+    assert np.allclose(s["slip_x"][sliding], V0 - 3 * MU * G * s["t"][sliding], rtol=0, atol=1e-8)
+    # then rolls: the slip within a few widths, the speed 2/3 of the launch
+    width = scene.contact.width
+    assert np.max(np.abs(s["slip_x"][rolling])) < 3 * width
+    assert abs(speed[rolling][-1] - 2 * V0 / 3) < 10 * width
+    assert abs(s["thetadot"]).max() < 1e-9 and abs(s["slip_y"]).max() < 1e-9
+    # the friction force sat on the cone while sliding, and the work is m v0^2 / 6
+    assert np.allclose(s["Fx"][sliding], -MU * s["Fz"][sliding], rtol=1e-9)
+    m = scene.disk.mass
+    assert abs(s["dissipated"][-1] - m * V0 ** 2 / 6) < 1e-6 * m * V0 ** 2
+    assert run.checks["energy_budget_error"] < 1e-9
+    assert run.checks["rolling_residual"] < 1e-12
+
+
+#: The shipped toy's dissipation (rolling resistance and air; no d1, whose knee moves Fz with theta').
+TOY_DISSIPATION = {"d": [0, 0, 0], "beta": 0, "rolling_resistance": 1.8e-5, "air_viscosity": 1.8e-5}
+
+
+@pytest.fixture(scope="module")
+def toy_runs():
+    """The toy from 20 deg for 5 s, rolling, and under Coulomb contact with friction to spare at slip
+    widths of 1e-5 and 1e-6 m/s."""
+    base = dict(model="rigid", t_end=5.0, solver={"fs": 2000, "rtol": 1e-10}, dissipation=TOY_DISSIPATION)
+    return simulate(real_disk("toy", **base)), [
+        simulate(real_disk("toy", contact={"law": "coulomb", "mu": 2.0, "width": width}, **base))
+        for width in (1e-5, 1e-6)]
+
+
+def test_stuck_contact_converges_to_the_rolling_law(toy_runs):
+    """Stuck, the regularised contact creeps at a slip of ~width x |F_t| / (mu Fz): its distance from
+    the rolling law falls with the width, 10x per decade (measured 1.6e-5 and 1.6e-6 in theta)."""
+    rolling, coulomb = toy_runs
+    a = rolling.signals
+    distance = []
+    for run, width in zip(coulomb, (1e-5, 1e-6)):
+        b = run.signals
+        assert a["t"].size == b["t"].size and run.stop_reason == rolling.stop_reason
+        assert np.hypot(b["slip_x"], b["slip_y"]).max() < 0.1 * width  # deep in the knee: stuck throughout
+        distance.append({name: np.max(np.abs(a[name] - b[name])) / np.max(np.abs(a[name]))
+                         for name in ("theta", "phidot", "Fz", "Fx")})
+        assert run.checks["energy_budget_error"] < 1e-8
+        assert run.checks["rolling_residual"] < 1e-10
+    assert distance[1]["theta"] < 3e-6 and distance[1]["phidot"] < 6e-6 and distance[1]["Fz"] < 1e-6
+    for name in ("theta", "phidot", "Fz", "Fx"):
+        assert 5.0 < distance[0][name] / distance[1][name] < 20.0, (name, distance)
+
+
+@pytest.mark.parametrize("contact, field, words", [
+    ({"law": "coulomb"}, "contact.mu", "is missing"),
+    ({"law": "coulomb", "mu": 0}, "contact.mu", "in (0, 10]"),
+    ({"law": "coulomb", "mu": 0.3, "width": 0}, "contact.width", "in [1e-12, 1]"),
+    ({"law": "slippery"}, "contact.law", "rolling"),
+])
+def test_bad_contact_names_the_field(contact, field, words):
+    with pytest.raises(SceneError) as err:
+        _scene(contact=contact)
+    message = str(err.value)
+    assert field in message and words in message, message
+
+
+def test_slip_needs_the_coulomb_law():
+    with pytest.raises(SceneError, match=r"initial\.slip.*contact\.law: coulomb"):
+        _scene(initial={"kind": "pseudosteady", "theta_deg": 20, "slip": [0.1, 0.0]})
+    assert _scene(initial={"kind": "pseudosteady", "theta_deg": 20, "slip": [0.1, 0.0]},
+                  contact={"law": "coulomb", "mu": 0.3}).initial.slip == (0.1, 0.0)
+
+
+def _scene(**changes):
+    from conftest import REAL_DISKS
+    data = {**REAL_DISKS["toy"], "model": "rigid", "initial": {"kind": "pseudosteady", "theta_deg": 20},
+            "t_end": 1.0, **changes}
+    return scene_from_dict(data, name="toy")
