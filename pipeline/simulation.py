@@ -15,7 +15,7 @@ from .integrate.steppers import CompiledStepper
 from .model_choice import choose_model, frequencies_at_stop, with_model
 from .physics import parameters as P
 from .physics import switching
-from .physics.dynamics import friction_switch, holding_ratio
+from .physics.dynamics import contact_switch, friction_switch, holding_ratio
 from .physics.friction import EXACT
 from .physics.kinematics import rotation_matrix
 from .schema.errors import SceneError
@@ -47,12 +47,18 @@ def watched_events(p):
             if p[P.D1 + term] > 0.0:
                 out.append((physics.STOP_EVENTS + term, lambda y, p, term=term: friction_switch(
                     y, p, term, holding_ratio(y, p) if term == 0 and p[P.STICK1] == 1.0 else 0.0)))
+    if p[P.CONTACT] == P.COULOMB and p[P.EXACT_STICK] == 1.0:
+        for i in range(3):
+            out.append((physics.STOP_EVENTS + switching.FRICTION_TERMS + i, lambda y, p, i=i: contact_switch(
+                y, physics.knee_rate(y[P.THETADOT], p), p, i)))
     return out
 
 
 #: The disk as the integration driver sees it: its events and the exact friction law's segments.
 DISK = driver.System(rhs=physics.rhs, events=physics.events, event_names=physics.EVENT_NAMES,
-                     n_stop_events=physics.STOP_EVENTS, segment_kinds=("stick", "slip", "flip"),
+                     n_stop_events=physics.STOP_EVENTS,
+                     segment_kinds=("stick", "slip", "flip", "contact_slide", "contact_stick", "contact_pass",
+                                    "contact_rearm"),
                      start=switching.start, switch=switching.switch, watched_events=watched_events)
 
 
@@ -244,7 +250,7 @@ def disk_problem(scene, *, fs=None):
 
     With the model the scene runs with (``auto`` resolved: :func:`pipeline.model_choice.with_model`):
     the start in the integrator's coordinates (theta' as its knee coordinate; under Coulomb contact
-    a start without slip at :func:`pipeline.physics.sticking_slip`), the parameter
+    with the smooth stick a start without slip at :func:`pipeline.physics.sticking_slip`), the parameter
     vector, the samples at ``fs`` (Hz; default :func:`sample_rate`) over [0, t_end] and the
     tolerances of ``solver.rtol`` (:func:`absolute_tolerance`).
 
@@ -259,8 +265,8 @@ def disk_problem(scene, *, fs=None):
     scene, _ = with_model(scene)
     p = physics.parameter_vector(scene)
     y = initial_state(scene)
-    if p[P.CONTACT] == P.COULOMB and y[P.SLIP_X] == y[P.SLIP_Y] == 0.0:  # a start at rest on the floor
-        y[P.SLIP_X], y[P.SLIP_Y] = physics.sticking_slip(y, p)
+    if p[P.CONTACT] == P.COULOMB and p[P.EXACT_STICK] == 0.0 and y[P.SLIP_X] == y[P.SLIP_Y] == 0.0:
+        y[P.SLIP_X], y[P.SLIP_Y] = physics.sticking_slip(y, p)  # a start at rest on the floor, smooth stick
     atol = absolute_tolerance(scene, y, scene.solver.rtol)
     return driver.Problem(system=DISK, y0=physics.to_integration(y, p), p=p, t_end=float(scene.t_end),
                           fs=fs, n_samples=sample_count(scene.t_end, fs),

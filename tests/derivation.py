@@ -142,21 +142,20 @@ def rolling_velocity(q, u, prm):
     return -J[:, 3:] @ np.asarray(u, dtype=float)
 
 
+def _terms(q, qd, prm, *keys):
+    """The derivation's terms ``keys`` at (q, q'): the matrices M and J as they are, the vectors flat."""
+    return [evaluate(k, q, qd, prm) if k in ("M", "J") else evaluate(k, q, qd, prm).ravel() for k in keys]
+
+
 def accelerations(q, qd, prm):
     """Solve [[M, -J^T - Qroll e_z^T], [J, 0]] [q''; F] = [Q - c - dV/dq; -J' q'].
 
     Returns (qdd (7), F (3), Q (7): the generalized dissipative force, rolling resistance's
     Qroll F_z included).
     """
-    M = evaluate("M", q, qd, prm)
-    c = evaluate("c", q, qd, prm).ravel()
-    dV = evaluate("dV", q, qd, prm).ravel()
-    J = evaluate("J", q, qd, prm)
-    Jdqd = evaluate("Jdqd", q, qd, prm).ravel()
-    Q = evaluate("Q", q, qd, prm).ravel()
+    M, c, dV, J, Jdqd, Q, Qroll = _terms(q, qd, prm, "M", "c", "dV", "J", "Jdqd", "Q", "Qroll")
     K = np.zeros((10, 10))
     K[:7, :7] = M
-    Qroll = evaluate("Qroll", q, qd, prm).ravel()
     K[:7, 7:] = -J.T
     K[:7, 9] -= Qroll
     K[7:, :7] = J
@@ -176,14 +175,7 @@ def sliding_accelerations(q, qd, prm):
     Returns (qdd (7), F (3): the horizontal friction and F_z, power: the work rate of every
     dissipative force, sliding included, W).
     """
-    M = evaluate("M", q, qd, prm)
-    c = evaluate("c", q, qd, prm).ravel()
-    dV = evaluate("dV", q, qd, prm).ravel()
-    J = evaluate("J", q, qd, prm)
-    Jdqd = evaluate("Jdqd", q, qd, prm).ravel()
-    Q = evaluate("Q", q, qd, prm).ravel()
-    Qroll = evaluate("Qroll", q, qd, prm).ravel()
-    Qslide = evaluate("Qslide", q, qd, prm).ravel()
+    M, c, dV, J, Jdqd, Q, Qroll, Qslide = _terms(q, qd, prm, "M", "c", "dV", "J", "Jdqd", "Q", "Qroll", "Qslide")
     K = np.zeros((8, 8))
     K[:7, :7] = M
     K[:7, 7] = -J[2] - Qroll - Qslide

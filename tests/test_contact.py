@@ -15,7 +15,8 @@ import pytest
 from pipeline.integrate import driver
 from pipeline.integrate.steppers import CompiledStepper
 from pipeline.physics import parameters as P
-from pipeline.scene import SceneError, scene_from_dict
+from pipeline.analysis.contact import contact_diagnostics
+from pipeline.scene import SceneError, project_scene, scene_from_dict
 from pipeline.simulation import disk_loop, disk_problem, simulate, trajectory
 
 from conftest import real_disk
@@ -25,14 +26,14 @@ R, G = 0.0375, 9.81
 
 
 def _toy_coulomb(**changes):
-    return real_disk("toy", model="rigid", dissipation={"d": [0, 0, 0], "beta": 0},
-                     contact={"law": "coulomb", "mu": MU}, **changes)
+    return real_disk("toy", model="rigid", dissipation={"d": [0, 0, 0], "beta": 0}, **changes)
 
 
-@pytest.fixture(scope="module")
-def launched():
+@pytest.fixture(scope="module", params=["exact", "smooth"])
+def launched(request):
     """The toy standing vertical (theta = pi / 2 exactly: no gravity torque), sliding at V0 along a1."""
-    scene = _toy_coulomb(t_end=0.1, solver={"fs": 20000, "rtol": 1e-10})
+    scene = _toy_coulomb(t_end=0.1, solver={"fs": 20000, "rtol": 1e-10},
+                         contact={"law": "coulomb", "mu": MU, "stick": request.param})
     problem = disk_problem(scene)
     y0 = np.zeros(P.N_SLIDING_STATE)
     y0[P.THETA] = 0.5 * math.pi
@@ -53,15 +54,16 @@ def test_sliding_disk_rolls_at_two_thirds(launched):
     assert np.allclose(speed[sliding], V0 - MU * G * s["t"][sliding], rtol=0, atol=1e-8)
     assert np.allclose(-R * s["psidot"][sliding], 2 * MU * G * s["t"][sliding], rtol=0, atol=1e-8)
     assert np.allclose(s["slip_x"][sliding], V0 - 3 * MU * G * s["t"][sliding], rtol=0, atol=1e-8)
-    # then rolls: the slip within a few widths, the speed 2/3 of the launch
+    # then rolls: the slip within a few widths (exactly 0 once the exact stick holds it), the speed 2/3 of the launch
     width = scene.contact.width
-    assert np.max(np.abs(s["slip_x"][rolling])) < 3 * width
+    assert np.max(np.abs(s["slip_x"][rolling])) < (0.0 if scene.contact.stick == "exact" else 3 * width) + 1e-300
     assert abs(speed[rolling][-1] - 2 * V0 / 3) < 10 * width
     assert abs(s["thetadot"]).max() < 1e-9 and abs(s["slip_y"]).max() < 1e-9
     # the friction force sat on the cone while sliding, and the work is m v0^2 / 6
     assert np.allclose(s["Fx"][sliding], -MU * s["Fz"][sliding], rtol=1e-9)
     m = scene.disk.mass
-    assert abs(s["dissipated"][-1] - m * V0 ** 2 / 6) < 1e-6 * m * V0 ** 2
+    # (the exact stick sets the caught slip, at most a width, to 0: m V0 width of kinetic energy at most)
+    assert abs(s["dissipated"][-1] - m * V0 ** 2 / 6) < 1e-6 * m * V0 ** 2 + m * V0 * width
     assert run.checks["energy_budget_error"] < 1e-9
     assert run.checks["rolling_residual"] < 1e-12
 
@@ -76,14 +78,15 @@ def toy_runs():
     widths of 1e-5 and 1e-6 m/s."""
     base = dict(model="rigid", t_end=5.0, solver={"fs": 2000, "rtol": 1e-10}, dissipation=TOY_DISSIPATION)
     return simulate(real_disk("toy", **base)), [
-        simulate(real_disk("toy", contact={"law": "coulomb", "mu": 2.0, "width": width}, **base))
-        for width in (1e-5, 1e-6)]
+        simulate(real_disk("toy", contact={"law": "coulomb", "mu": 2.0, "width": width, "stick": stick}, **base))
+        for width, stick in ((1e-5, "smooth"), (1e-6, "smooth"), (1e-6, "exact"))]
 
 
 def test_stuck_contact_converges_to_the_rolling_law(toy_runs):
-    """Stuck, the regularised contact creeps at a slip of ~width x |F_t| / (mu Fz): its distance from
-    the rolling law falls with the width, 10x per decade (measured 1.6e-5 and 1.6e-6 in theta)."""
-    rolling, coulomb = toy_runs
+    """Stuck, the regularised contact (stick: smooth) creeps at a slip of ~width x |F_t| / (mu Fz): its
+    distance from the rolling law falls with the width, 10x per decade (measured 1.6e-5 and 1.6e-6
+    in theta)."""
+    rolling, (*coulomb, _) = toy_runs
     a = rolling.signals
     distance = []
     for run, width in zip(coulomb, (1e-5, 1e-6)):
@@ -97,6 +100,55 @@ def test_stuck_contact_converges_to_the_rolling_law(toy_runs):
     assert distance[1]["theta"] < 3e-6 and distance[1]["phidot"] < 6e-6 and distance[1]["Fz"] < 1e-6
     for name in ("theta", "phidot", "Fz", "Fx"):
         assert 5.0 < distance[0][name] / distance[1][name] < 20.0, (name, distance)
+
+
+def test_exact_stick_is_the_rolling_law_at_its_cost(toy_runs):
+    """The exact stick holds P by the rolling constraint: the same equations as the rolling law, so
+    the same motion to the tolerance (rtol 1e-10: the slip's two states, at 0, join the error norm and
+    the steps differ), at the rolling law's cost (the smooth stick's stiff knee takes 20x its
+    evaluations)."""
+    rolling, (_, smooth, exact) = toy_runs
+    a, b = rolling.signals, exact.signals
+    for name in ("theta", "phidot", "Fz", "Fx"):
+        assert np.max(np.abs(a[name] - b[name])) <= 1e-8 * np.max(np.abs(a[name])), name
+    assert not b["slip_x"].any() and not b["slip_y"].any()
+    assert exact.stats["rhs_evaluations"] <= 1.1 * rolling.stats["rhs_evaluations"]
+    assert smooth.stats["rhs_evaluations"] > 5 * exact.stats["rhs_evaluations"]
+    assert exact.contact["sliding_s"] == 0.0 and exact.contact["first_slide_s"] is None
+
+
+@pytest.fixture(scope="module")
+def coin_runs():
+    """The shipped coin (mu = 0.3) for 3 s, rolling and under Coulomb contact with each stick."""
+    base = dict(t_end=3.0, solver={"fs": 5000, "theta_min_deg": 0.02})
+    coin = {k: v for k, v in project_scene("coin").items() if k not in ("contact", "t_end", "solver")}
+    def run(contact):
+        return simulate(scene_from_dict({**coin, **base, "contact": contact}, name="coin"))
+    return (run({"law": "rolling"}), run({"law": "coulomb", "mu": 0.3, "stick": "exact"}),
+            run({"law": "coulomb", "mu": 0.3, "stick": "smooth"}))
+
+
+def test_sliding_starts_where_rolling_leaves_the_cone(coin_runs):
+    """The exact stick slides when the rolling law's reaction reaches mu Fz: at the sample the rolling
+    run's contact diagnostics name (2.1828 s, 18.6 deg on the coin); the smooth stick within 10 ms
+    (its creeping slip grips at 0.995 of the cone). Both then slide to the end of the run with the
+    friction on the cone, and their mean motions agree (theta and phi' over the last 0.5 s)."""
+    rolling, exact, smooth = coin_runs
+    s = rolling.signals
+    onset = contact_diagnostics(s["t"], s["Fx"], s["Fy"], s["Fz"], mu=(0.3,))["slip_onset_s"]["0.3"]
+    assert abs(exact.contact["first_slide_s"] - onset) <= 1.5 / 5000
+    assert abs(smooth.contact["first_slide_s"] - onset) < 0.01
+    assert exact.stats["friction_segments"]["contact_slide"] == 1
+    for run in (exact, smooth):
+        b = run.signals
+        late = b["t"] > onset + 0.05
+        ratio = np.hypot(b["Fx"], b["Fy"])[late] / b["Fz"][late]
+        assert np.all(ratio <= 0.3 * (1 + 1e-9)) and np.median(ratio) > 0.299
+        assert run.checks["energy_budget_error"] < 1e-8
+    last = exact.signals["t"] > 2.5  # the nutation's phase drifts with the onset: compare its means
+    for name in ("theta", "phidot"):
+        a, b = np.mean(exact.signals[name][last]), np.mean(smooth.signals[name][last])
+        assert abs(a - b) < 2e-4 * abs(a), (name, a, b)
 
 
 @pytest.mark.parametrize("contact, field, words", [

@@ -45,6 +45,7 @@ def parameter_vector(scene):
     p[P.CONTACT] = P.CONTACT_LAWS.index(scene.contact.law)
     p[P.MU] = scene.contact.mu or 0.0
     p[P.SLIP_WIDTH] = scene.contact.width
+    p[P.EXACT_STICK] = 1.0 if scene.contact.stick == "exact" else 0.0  # STUCK, PASSING: switching.start
     p[P.THETA_MIN] = math.radians(scene.solver.theta_min_deg)
     p[P.MODEL] = P.MODELS.index(scene.model)
     p[P.SIGN_LAW] = SIGN_LAWS.index(scene.friction.sign)

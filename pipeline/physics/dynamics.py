@@ -38,8 +38,8 @@ from .friction import EXACT, smooth_direction, smooth_sign
 from .kinematics import add, angular_velocity, cross, dot, frame, scale
 from .parameters import (
     AIR, CONTACT, COULOMB, D1, D2, D3, DAMPING, DISSIPATED, FLEXIBLE, GRAVITY, KNEE, MASS, MODEL, MU, PHI, PHIDOT,
-    PSI, PSIDOT, QUASISTATIC, RADIUS, ROLLING, SIGN_LAW, SIGN_WIDTH, SLIP1, SLIP2, SLIP3, SLIP_WIDTH, SLIP_X, SLIP_Y,
-    STICK1, STIFFNESS, THETA, THETA_MIN, THETADOT, W1, W1DOT, X1, Y1,
+    PASSING, PSI, PSIDOT, QUASISTATIC, RADIUS, ROLLING, SIGN_LAW, SIGN_WIDTH, SLIP1, SLIP2, SLIP3, SLIP_WIDTH, SLIP_X,
+    SLIP_Y, STICK1, STIFFNESS, STUCK, EXACT_STICK, THETA, THETA_MIN, THETADOT, W1, W1DOT, X1, Y1,
 )
 from .resistance import air_layer_damping
 
@@ -194,7 +194,7 @@ def dynamics_at(y, thetadot, p):
     # phi', psi' along a1 and (cy1, cy3) of theta', w1' along a2 (0 under the rolling law, where
     # the slip rows are absent). Eliminating sigma leaves the same two blocks.
     sphi, cphi = math.sin(y[PHI]), math.cos(y[PHI])
-    coulomb = p[CONTACT] == COULOMB
+    coulomb = p[CONTACT] == COULOMB and p[STUCK] != 1.0  # stuck under the exact switch: the rolling law
     if coulomb:
         sl1 = cphi * y[SLIP_X] + sphi * y[SLIP_Y]
         sl2 = cphi * y[SLIP_Y] - sphi * y[SLIP_X]
@@ -332,12 +332,16 @@ def events(t, y, dydt, p, g):
     end the run. With the exact friction law, ``g[2..4]`` end a segment of constant friction
     signs: the slipping term i's rate times its sign (a zero crossing), or, while theta' sticks,
     ``1 - |hold|`` (the d1 term can no longer hold it); with the smooth law they stay 1.
+    Under Coulomb contact with the exact stick, ``g[5..7]`` end a contact segment
+    (:func:`contact_switch`).
     """
     g[0] = y[THETA] - p[THETA_MIN]
     g[1] = normal_force(y, dydt, p)
     hold = holding_ratio(y, p) if p[SIGN_LAW] == EXACT and p[STICK1] == 1.0 else 0.0
     for i in range(3):
         g[2 + i] = friction_switch(y, p, i, hold)
+    for i in range(3):
+        g[5 + i] = contact_switch(y, dydt[THETA], p, i)
 
 
 @kernel
@@ -356,6 +360,36 @@ def friction_switch(y, p, i, hold):
     if i == 1:
         return -p[SLIP1 + 1] * y[PSIDOT] * math.sin(y[THETA])
     return p[SLIP1 + 2] * (y[PHIDOT] + y[PSIDOT] * math.cos(y[THETA]))
+
+
+#: Under Coulomb contact's exact stick a sliding slip is caught in the knee below this many slip
+#: widths (the regularised force is 0.76 of the cone's there), and, when it passes through without
+#: sticking, is watched again once it leaves twice that.
+CATCH_WIDTHS = 1.0
+
+
+@kernel
+def contact_switch(y, thetadot, p, i):
+    """Event value of Coulomb contact's exact stick, switch ``i``, at integrator state ``y`` (theta'
+    ``thetadot``, rad/s); 1 where switch ``i`` cannot happen (the rolling law, the smooth stick, or
+    another segment's switch).
+
+    0: while P sticks, ``mu Fz - |F_t|`` (N) of the rolling law's reaction: the cone is reached.
+    1: while P slides, ``|s| - CATCH_WIDTHS w`` (m/s): the slip falls into the knee, where it may stick.
+    2: while a sliding slip passes through the knee, ``2 CATCH_WIDTHS w - |s|``: it has left it.
+    """
+    if p[CONTACT] != COULOMB or p[EXACT_STICK] != 1.0:
+        return 1.0
+    if i == 0:
+        if p[STUCK] != 1.0:
+            return 1.0
+        _, _, force, _, _, _ = dynamics_at(y, thetadot, p)
+        return p[MU] * force[2] - math.hypot(force[0], force[1])
+    if p[STUCK] == 1.0 or (p[PASSING] == 1.0) != (i == 2):
+        return 1.0
+    catch = CATCH_WIDTHS * p[SLIP_WIDTH]
+    speed = math.hypot(y[SLIP_X], y[SLIP_Y])
+    return speed - catch if i == 1 else 2.0 * catch - speed
 
 
 #: State components the rates depend on: x1, y1 (translation), psi (the disk is round) and
@@ -413,8 +447,9 @@ def difference_limit(j, y, p):
     return KNEE_DIFFERENCE * width / slope if slope > 0.0 else np.inf
 
 
-#: Names of the event functions; the first two end the run, the others a friction segment.
-EVENT_NAMES = ("theta_min", "liftoff", "switch_theta", "switch_a2", "switch_a3")
+#: Names of the event functions; the first two end the run, the others a friction or contact segment.
+EVENT_NAMES = ("theta_min", "liftoff", "switch_theta", "switch_a2", "switch_a3", "contact_cone", "contact_knee",
+               "contact_rearm")
 STOP_EVENTS = 2
 
 

@@ -24,7 +24,11 @@ AIR = 18          # mu_air, viscosity of the air layer under the disk, Pa s (Mof
 CONTACT = 19      # contact law code, see CONTACT_LAWS
 MU = 20           # Coulomb friction coefficient of the contact (the coulomb law)
 SLIP_WIDTH = 21   # regularisation width of the slip direction, m/s (the coulomb law)
-N_PARAMS = 22
+EXACT_STICK = 22  # the coulomb law: 1 if P sticks by the rolling constraint (located switches), 0 if by the
+                  # regularised law's stiff limit
+STUCK = 23        # exact stick: 1 while P sticks (the rolling law holds it), set per segment
+PASSING = 24      # exact stick: 1 while a sliding slip passes through the knee without sticking, set per segment
+N_PARAMS = 25
 
 #: Contact laws, by code: ``rolling`` (the paper: P never slips, the horizontal reaction is a
 #: multiplier) and ``coulomb`` (P slides once the reaction leaves the friction cone; the slip

@@ -213,13 +213,16 @@ class Friction(Block):
 class Contact(Block):
     """The contact law at P: ``rolling`` (the paper: P never slips) or ``coulomb`` (P slides while the
     reaction would leave the friction cone |F_t| <= mu Fz; the sliding force -mu Fz s / |s| is
-    regularised over a slip speed ``width``, m/s)."""
+    regularised over a slip speed ``width``, m/s). ``stick``: ``exact`` holds a stuck P by the rolling
+    constraint, with located switches into and out of sliding; ``smooth`` leaves it to the regularised
+    law's stiff limit."""
 
     law: Literal[CONTACT_LAWS] = field(f"give one of {_choices(CONTACT_LAWS)}", "rolling")
     mu: Positive | None = field("give the contact's friction coefficient, in (0, 10], e.g. 0.3 for a coin on "
                                 "wood (law coulomb needs it)", None, le=10.0, rule="in (0, 10]")
     width: Positive = field(f"give the slip-speed regularisation width in m/s, from 1e-12 to 1, e.g. "
                             f"{DEFAULT_SLIP_WIDTH:g}", DEFAULT_SLIP_WIDTH, ge=1e-12, le=1.0, rule="in [1e-12, 1]")
+    stick: Literal["exact", "smooth"] = field("choose exact or smooth", "exact")
 
     @model_validator(mode="after")
     def _coefficient(self) -> Contact:
