@@ -413,7 +413,7 @@ SLIDING_WIDTHS = 3.0
 MAX_SEGMENTS = 500
 
 
-def sliding_phases(t, slip_x, slip_y, fx, fy, *, width):
+def sliding_phases(t, slip_x, slip_y, fx, fy, theta, *, width):
     """Where the contact point slides under Coulomb contact, and the work its sliding took.
 
     Parameters
@@ -424,6 +424,8 @@ def sliding_phases(t, slip_x, slip_y, fx, fy, *, width):
         Slip velocity of the material point at P, m/s.
     fx, fy : ndarray, shape (n,)
         Horizontal reaction on the disk, N.
+    theta : ndarray, shape (n,)
+        Inclination, rad.
     width : float, keyword-only
         The law's slip width, m/s (a sample slides beyond ``SLIDING_WIDTHS`` widths).
 
@@ -431,11 +433,11 @@ def sliding_phases(t, slip_x, slip_y, fx, fy, *, width):
     -------
     dict
         ``sliding_s`` (total, from the samples), ``sliding_fraction`` of the run, ``first_slide_s``
-        (or None), ``n_segments`` and ``segments`` (the first ``MAX_SEGMENTS`` as [start, end] in s),
+        and ``first_slide_theta_deg`` (or None), ``n_segments`` and ``segments`` (the first ``MAX_SEGMENTS`` as [start, end] in s),
         ``max_slip_m_s`` and ``sliding_work_J``, the friction's work on the slip, integral of
         -(Fx slip_x + Fy slip_y) dt by the trapezoidal rule over the samples.
     """
-    t, slip_x, slip_y, fx, fy = (np.asarray(a, dtype=float) for a in (t, slip_x, slip_y, fx, fy))
+    t, slip_x, slip_y, fx, fy, theta = (np.asarray(a, dtype=float) for a in (t, slip_x, slip_y, fx, fy, theta))
     speed = np.hypot(slip_x, slip_y)
     sliding = speed > SLIDING_WIDTHS * width
     edges = np.flatnonzero(np.diff(np.concatenate([[0], sliding.astype(np.int8), [0]])))
@@ -446,6 +448,7 @@ def sliding_phases(t, slip_x, slip_y, fx, fy, *, width):
         "sliding_s": float(np.sum(dt[sliding])),
         "sliding_fraction": float(np.mean(sliding)) if t.size else 0.0,
         "first_slide_s": float(t[np.argmax(sliding)]) if sliding.any() else None,
+        "first_slide_theta_deg": float(np.degrees(theta[np.argmax(sliding)])) if sliding.any() else None,
         "n_segments": int(starts.size),
         "segments": [[float(t[a]), float(t[b])] for a, b in zip(starts[:MAX_SEGMENTS], ends[:MAX_SEGMENTS])],
         "max_slip_m_s": float(speed.max(initial=0.0)),
@@ -459,4 +462,4 @@ def contact_record(s, p):
     if p[P.CONTACT] != P.COULOMB:
         return {"law": "rolling"}
     return {"law": "coulomb", "mu": float(p[P.MU]), "width_m_s": float(p[P.SLIP_WIDTH]),
-            **sliding_phases(s["t"], s["slip_x"], s["slip_y"], s["Fx"], s["Fy"], width=p[P.SLIP_WIDTH])}
+            **sliding_phases(s["t"], s["slip_x"], s["slip_y"], s["Fx"], s["Fy"], s["theta"], width=p[P.SLIP_WIDTH])}

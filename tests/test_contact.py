@@ -156,6 +156,8 @@ def test_sliding_starts_where_rolling_leaves_the_cone(coin_runs):
     ({"law": "coulomb", "mu": 0}, "contact.mu", "in (0, 10]"),
     ({"law": "coulomb", "mu": 0.3, "width": 0}, "contact.width", "in [1e-12, 1]"),
     ({"law": "slippery"}, "contact.law", "rolling"),
+    ({"law": "rolling", "mu": 0.3}, "contact.mu", "never slides"),
+    ({"law": "coulomb", "mu": 0.3, "stick": "sticky"}, "contact.stick", "exact or smooth"),
 ])
 def test_bad_contact_names_the_field(contact, field, words):
     with pytest.raises(SceneError) as err:

@@ -228,6 +228,9 @@ class Contact(Block):
     def _coefficient(self) -> Contact:
         if self.law == "coulomb" and self.mu is None:
             raise invalid("is missing; law coulomb slides beyond mu Fz", fix="give mu, e.g. 0.3", path="mu")
+        if self.law == "rolling" and self.mu is not None:
+            raise invalid(f"is {show(self.mu)}, but law rolling never slides", path="mu",
+                          fix="set law: coulomb to slide beyond mu Fz, or leave mu out (null)")
         return self
 
 

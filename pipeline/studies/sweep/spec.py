@@ -21,7 +21,8 @@ from ...schema.yamlio import read_yaml
 
 DEFAULT_OUTPUTS = ("slip_onset_0.3", "forced_ratio_median", "natural_hz", "stop_reason", "t_stop")
 
-#: Named outputs: (section, key path) in the per-scene record; section "run" is the simulation.
+#: Named outputs: (section, dotted key path) in the per-scene record; section "run" is the simulation
+#: (``contact``'s ``sliding`` keys are null for a rolling contact).
 OUTPUTS = {
     "stop_reason": ("run", "stop_reason"),
     "t_stop": ("run", "t_stop"),
@@ -57,12 +58,18 @@ OUTPUTS = {
     "rise_t0_err": ("rise_fit", "t0_err"),
     "rise_psidot_n": ("rise_fit_psidot", "n"),
     "rise_psidot_t0": ("rise_fit_psidot", "t0"),
+    "first_slide_s": ("contact", "sliding.first_slide_s"),
+    "first_slide_theta_deg": ("contact", "sliding.first_slide_theta_deg"),
+    "sliding_fraction": ("contact", "sliding.sliding_fraction"),
+    "sliding_work_J": ("contact", "sliding.sliding_work_J"),
+    "spin_time_s": ("end_of_rolling", "spin_time_s"),
+    "final_precession_hz": ("end_of_rolling", "final_precession_hz"),
 }
 
 
 #: Sections of a dotted output path, and the analysis each needs (None: the simulation only).
 SECTIONS = {"run": None, "forced": "forced", "natural": "natural", "contact": "contact",
-            "rise_fit": "rise_fit", "rise_fit_psidot": "rise_fit"}
+            "rise_fit": "rise_fit", "rise_fit_psidot": "rise_fit", "end_of_rolling": "rise_fit"}
 
 
 _SLIP = re.compile(r"^slip_onset_(.+)$")
@@ -72,7 +79,7 @@ def output_spec(name):
     """(section, path parts, analysis needed, extra mu) of output ``name``; a pydantic error if unknown."""
     if name in OUTPUTS:
         section, key = OUTPUTS[name]
-        return section, [key], SECTIONS[section], None
+        return section, key.split("."), SECTIONS[section], None
     m = _SLIP.match(name)
     if m:
         try:
