@@ -142,9 +142,15 @@ def test_the_shipped_toy_spins_about_100_s_and_ends_in_the_air_layers_regime():
 @pytest.mark.parametrize("sign", ["smooth", "exact"])
 def test_every_law_together_closes_the_energy_budget_on_the_flexible_paper_disk(scene_factory, sign):
     """The paper's moments, structural damping, rolling resistance and an air layer 50 times air's,
-    on the deformable disk: E(t) + W(t) = E(0) to 1e-8, and each law takes its share."""
+    on the deformable disk: E(t) + W(t) = E(0) to 1e-8, and each law takes its share; under Coulomb
+    contact (mu = 0.1: it slides over a third of the run) as well, with either stick."""
     laws = {"d": [30, 3, 0], "beta": 100, "rolling_resistance": 1e-3, "air_viscosity": 1e-3}
     run = simulate(scene_factory(dissipation=laws, friction={"sign": sign}, t_end=4.0))
     assert run.stop_reason == "t_end" and run.checks["energy_budget_error"] < 1e-8
+    for stick in ("exact", "smooth"):
+        sliding = simulate(scene_factory(dissipation=laws, friction={"sign": sign}, t_end=4.0,
+                                         contact={"law": "coulomb", "mu": 0.1, "stick": stick}))
+        assert sliding.stop_reason == "t_end" and sliding.checks["energy_budget_error"] < 1e-8, stick
+        assert sliding.contact["sliding_fraction"] > 0.3 and sliding.contact["sliding_work_J"] > 0.0
     paper = simulate(scene_factory(dissipation={"d": [30, 3, 0], "beta": 100}, friction={"sign": sign}, t_end=4.0))
     assert run.signals["dissipated"][-1] > 1.01 * paper.signals["dissipated"][-1]
