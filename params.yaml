@@ -11,7 +11,7 @@ scenes:
     initial: {kind: pseudosteady, theta_deg: 20, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0, slip: [0, 0]}
     t_end: 16
     friction: {sign: smooth, width: 1e-7}
-    contact: {law: rolling, mu: null, width: 1e-6, stick: exact}
+    contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float64}
     mu: [0.2, 0.3, 0.5]
@@ -25,7 +25,7 @@ scenes:
     initial: {kind: pseudosteady, theta_deg: 20, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0, slip: [0, 0]}
     t_end: 8
     friction: {sign: smooth, width: 1e-7}
-    contact: {law: rolling, mu: null, width: 1e-6, stick: exact}
+    contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float64}
     mu: [0.2, 0.3, 0.5]
@@ -39,7 +39,7 @@ scenes:
     initial: {kind: axis_spin, theta_deg: 20, omega: -1.5, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0, slip: [0, 0]}
     t_end: 16
     friction: {sign: smooth, width: 1e-7}
-    contact: {law: rolling, mu: null, width: 1e-6, stick: exact}
+    contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float64}
     mu: [0.2, 0.3, 0.5]
@@ -53,7 +53,7 @@ scenes:
     initial: {kind: pseudosteady, theta_deg: 20, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0, slip: [0, 0]}
     t_end: 10
     friction: {sign: smooth, width: 1e-7}
-    contact: {law: rolling, mu: null, width: 1e-6, stick: exact}
+    contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float64}
     mu: [0.2, 0.3, 0.5]
@@ -67,7 +67,7 @@ scenes:
     initial: {kind: pseudosteady, theta_deg: 20, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0, slip: [0, 0]}
     t_end: 16
     friction: {sign: smooth, width: 1e-7}
-    contact: {law: coulomb, mu: 0.3, width: 1e-6, stick: exact}
+    contact: {law: coulomb, mu: 0.3, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float64}
     mu: [0.2, 0.3, 0.5]
@@ -81,7 +81,7 @@ scenes:
     initial: {kind: pseudosteady, theta_deg: 30, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0, slip: [0, 0]}
     t_end: 150
     friction: {sign: smooth, width: 1e-7}
-    contact: {law: rolling, mu: null, width: 1e-6, stick: exact}
+    contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 0.02, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float32}
     mu: [0.2, 0.3, 0.5]
@@ -95,7 +95,7 @@ scenes:
     initial: {kind: pseudosteady, theta_deg: 30, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0, slip: [0, 0]}
     t_end: 20
     friction: {sign: smooth, width: 1e-7}
-    contact: {law: coulomb, mu: 0.3, width: 1e-6, stick: exact}
+    contact: {law: coulomb, mu: 0.3, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-11, fs: null, theta_min_deg: 0.02, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float32}   # rtol: sliding's energy budget closes to 3e-9 (2.7e-8 at 1e-10)
     mu: [0.2, 0.3, 0.5]

@@ -457,9 +457,10 @@ def sliding_phases(t, slip_x, slip_y, fx, fy, theta, *, width):
 
 
 def contact_record(s, p):
-    """The contact law of a run's signals ``s``, and under Coulomb contact (mu, its width in m/s and)
-    its sliding phases (:func:`sliding_phases`)."""
+    """The contact law of a run's signals ``s``, and under Coulomb contact (mu, mu_kinetic, its width in
+    m/s and) its sliding phases (:func:`sliding_phases`)."""
     if p[P.CONTACT] != P.COULOMB:
         return {"law": "rolling"}
-    return {"law": "coulomb", "mu": float(p[P.MU]), "width_m_s": float(p[P.SLIP_WIDTH]),
+    return {"law": "coulomb", "mu": float(p[P.MU]), "mu_kinetic": float(p[P.MU_KINETIC]),
+            "width_m_s": float(p[P.SLIP_WIDTH]),
             **sliding_phases(s["t"], s["slip_x"], s["slip_y"], s["Fx"], s["Fy"], s["theta"], width=p[P.SLIP_WIDTH])}

@@ -29,11 +29,13 @@ def _toy_coulomb(**changes):
     return real_disk("toy", model="rigid", dissipation={"d": [0, 0, 0], "beta": 0}, **changes)
 
 
-@pytest.fixture(scope="module", params=["exact", "smooth"])
+@pytest.fixture(scope="module", params=["exact", "smooth", "kinetic"])
 def launched(request):
-    """The toy standing vertical (theta = pi / 2 exactly: no gravity torque), sliding at V0 along a1."""
-    scene = _toy_coulomb(t_end=0.1, solver={"fs": 20000, "rtol": 1e-10},
-                         contact={"law": "coulomb", "mu": MU, "stick": request.param})
+    """The toy standing vertical (theta = pi / 2 exactly: no gravity torque), sliding at V0 along a1;
+    ``kinetic``: the exact stick with a static mu of 2 MU (sliding at MU, the same motion)."""
+    contact = ({"law": "coulomb", "mu": 2 * MU, "mu_kinetic": MU} if request.param == "kinetic"
+               else {"law": "coulomb", "mu": MU, "stick": request.param})
+    scene = _toy_coulomb(t_end=0.1, solver={"fs": 20000, "rtol": 1e-10}, contact=contact)
     problem = disk_problem(scene)
     y0 = np.zeros(P.N_SLIDING_STATE)
     y0[P.THETA] = 0.5 * math.pi
@@ -119,13 +121,16 @@ def test_exact_stick_is_the_rolling_law_at_its_cost(toy_runs):
 
 @pytest.fixture(scope="module")
 def coin_runs():
-    """The shipped coin (mu = 0.3) for 3 s, rolling and under Coulomb contact with each stick."""
+    """The shipped coin (mu = 0.3) for 3 s, rolling and under Coulomb contact with each stick, and with
+    the exact stick sliding at mu_kinetic = 0.25."""
     base = dict(t_end=3.0, solver={"fs": 5000, "theta_min_deg": 0.02})
     coin = {k: v for k, v in project_scene("coin").items() if k not in ("contact", "t_end", "solver")}
+
     def run(contact):
         return simulate(scene_from_dict({**coin, **base, "contact": contact}, name="coin"))
     return (run({"law": "rolling"}), run({"law": "coulomb", "mu": 0.3, "stick": "exact"}),
-            run({"law": "coulomb", "mu": 0.3, "stick": "smooth"}))
+            run({"law": "coulomb", "mu": 0.3, "stick": "smooth"}),
+            run({"law": "coulomb", "mu": 0.3, "mu_kinetic": 0.25}))
 
 
 def test_sliding_starts_where_rolling_leaves_the_cone(coin_runs):
@@ -133,7 +138,7 @@ def test_sliding_starts_where_rolling_leaves_the_cone(coin_runs):
     run's contact diagnostics name (2.1828 s, 18.6 deg on the coin); the smooth stick within 10 ms
     (its creeping slip grips at 0.995 of the cone). Both then slide to the end of the run with the
     friction on the cone, and their mean motions agree (theta and phi' over the last 0.5 s)."""
-    rolling, exact, smooth = coin_runs
+    rolling, exact, smooth, _ = coin_runs
     s = rolling.signals
     onset = contact_diagnostics(s["t"], s["Fx"], s["Fy"], s["Fz"], mu=(0.3,))["slip_onset_s"]["0.3"]
     assert abs(exact.contact["first_slide_s"] - onset) <= 1.5 / 5000
@@ -151,6 +156,23 @@ def test_sliding_starts_where_rolling_leaves_the_cone(coin_runs):
         assert abs(a - b) < 2e-4 * abs(a), (name, a, b)
 
 
+def test_a_kinetic_coefficient_grips_at_mu_and_slides_below(coin_runs):
+    """mu_kinetic = 0.25 < mu = 0.3: the coin grips as long as with mu alone (the cone is mu's), then
+    slides with |F_t| = 0.25 Fz, and the stuck contact never came near its cone again: it does not
+    re-stick, since rolling needs more than 0.3 from the onset on."""
+    _, exact, _, kinetic = coin_runs
+    assert kinetic.contact["first_slide_s"] == exact.contact["first_slide_s"]
+    assert kinetic.contact["mu_kinetic"] == 0.25 and kinetic.contact["mu"] == 0.3
+    b = kinetic.signals
+    onset = kinetic.contact["first_slide_s"]
+    ratio = np.hypot(b["Fx"], b["Fy"]) / b["Fz"]
+    assert np.all(ratio[b["t"] < onset - 1e-3] <= 0.3)
+    late = ratio[b["t"] > onset + 0.05]
+    assert np.all(late <= 0.25 * (1 + 1e-9)) and np.median(late) > 0.249
+    assert kinetic.stats["friction_segments"]["contact_slide"] == 1
+    assert kinetic.checks["energy_budget_error"] < 1e-8
+
+
 @pytest.mark.parametrize("contact, field, words", [
     ({"law": "coulomb"}, "contact.mu", "is missing"),
     ({"law": "coulomb", "mu": 0}, "contact.mu", "in (0, 10]"),
@@ -158,6 +180,9 @@ def test_sliding_starts_where_rolling_leaves_the_cone(coin_runs):
     ({"law": "slippery"}, "contact.law", "rolling"),
     ({"law": "rolling", "mu": 0.3}, "contact.mu", "never slides"),
     ({"law": "coulomb", "mu": 0.3, "stick": "sticky"}, "contact.stick", "exact or smooth"),
+    ({"law": "coulomb", "mu": 0.3, "mu_kinetic": 0.4}, "contact.mu_kinetic", "above mu"),
+    ({"law": "coulomb", "mu": 0.3, "mu_kinetic": 0.2, "stick": "smooth"}, "contact.mu_kinetic", "stick: exact"),
+    ({"law": "rolling", "mu_kinetic": 0.2}, "contact.mu_kinetic", "never slides"),
 ])
 def test_bad_contact_names_the_field(contact, field, words):
     with pytest.raises(SceneError) as err:

@@ -60,7 +60,7 @@ def _random_case(rng):
     p[P.D1], p[P.D2], p[P.D3] = d1, d2, d3
     p[P.SIGN_WIDTH] = width
     p[P.ROLLING], p[P.AIR] = delta, mu_air
-    p[P.MU], p[P.SLIP_WIDTH] = mu, slip_width
+    p[P.MU], p[P.MU_KINETIC], p[P.SLIP_WIDTH] = mu, mu, slip_width
     p[P.THETA_MIN] = 0.0
     y = np.zeros(P.N_STATE)
     y[P.X1], y[P.Y1] = x1, y1

@@ -44,6 +44,7 @@ def parameter_vector(scene):
     p[P.SIGN_WIDTH] = scene.friction.width
     p[P.CONTACT] = P.CONTACT_LAWS.index(scene.contact.law)
     p[P.MU] = scene.contact.mu or 0.0
+    p[P.MU_KINETIC] = scene.contact.mu_kinetic or p[P.MU]
     p[P.SLIP_WIDTH] = scene.contact.width
     p[P.EXACT_STICK] = 1.0 if scene.contact.stick == "exact" else 0.0  # STUCK, PASSING: switching.start
     p[P.THETA_MIN] = math.radians(scene.solver.theta_min_deg)

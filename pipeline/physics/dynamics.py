@@ -37,7 +37,7 @@ from .coordinates import knee_rate, knee_stretch
 from .friction import EXACT, smooth_direction, smooth_sign
 from .kinematics import add, angular_velocity, cross, dot, frame, scale
 from .parameters import (
-    AIR, CONTACT, COULOMB, D1, D2, D3, DAMPING, DISSIPATED, FLEXIBLE, GRAVITY, KNEE, MASS, MODEL, MU, PHI, PHIDOT,
+    AIR, CONTACT, COULOMB, D1, D2, D3, DAMPING, DISSIPATED, FLEXIBLE, GRAVITY, KNEE, MASS, MODEL, MU, MU_KINETIC, PHI, PHIDOT,
     PASSING, PSI, PSIDOT, QUASISTATIC, RADIUS, ROLLING, SIGN_LAW, SIGN_WIDTH, SLIP1, SLIP2, SLIP3, SLIP_WIDTH, SLIP_X,
     SLIP_Y, STICK1, STIFFNESS, STUCK, EXACT_STICK, THETA, THETA_MIN, THETADOT, W1, W1DOT, X1, Y1,
 )
@@ -65,7 +65,7 @@ def sticking_slip(y, p):
     rolling[CONTACT] = 0.0
     _, _, force, _, _, _ = dynamics(y, rolling)
     tangential = math.hypot(force[0], force[1])
-    ratio = tangential / (p[MU] * force[2]) if force[2] > 0.0 else np.inf
+    ratio = tangential / (p[MU_KINETIC] * force[2]) if force[2] > 0.0 else np.inf
     if not ratio < 1.0 or tangential == 0.0:
         return 0.0, 0.0
     size = p[SLIP_WIDTH] * math.atanh(ratio) / tangential  # the slip opposes the force
@@ -198,7 +198,7 @@ def dynamics_at(y, thetadot, p):
     if coulomb:
         sl1 = cphi * y[SLIP_X] + sphi * y[SLIP_Y]
         sl2 = cphi * y[SLIP_Y] - sphi * y[SLIP_X]
-        grip = -p[MU] * smooth_direction(sl1, sl2, p[SLIP_WIDTH])
+        grip = -p[MU_KINETIC] * smooth_direction(sl1, sl2, p[SLIP_WIDTH])
         c1, c2 = grip * sl1, grip * sl2  # the horizontal reaction per newton of Fz
         cx0, cx2, cy1 = -dzg, -r, dyg
         cy3 = -0.5 * st if flexible else 0.0

@@ -22,13 +22,14 @@ KNEE = 16         # c of theta''s knee coordinate, rad/s (0: the integrator carr
 ROLLING = 17      # delta, rolling-resistance lever arm, m (a moment delta Fz against the rolling rate)
 AIR = 18          # mu_air, viscosity of the air layer under the disk, Pa s (Moffatt's law)
 CONTACT = 19      # contact law code, see CONTACT_LAWS
-MU = 20           # Coulomb friction coefficient of the contact (the coulomb law)
+MU = 20           # Coulomb friction coefficient of the contact (the coulomb law): static, the cone of the stick
 SLIP_WIDTH = 21   # regularisation width of the slip direction, m/s (the coulomb law)
 EXACT_STICK = 22  # the coulomb law: 1 if P sticks by the rolling constraint (located switches), 0 if by the
                   # regularised law's stiff limit
 STUCK = 23        # exact stick: 1 while P sticks (the rolling law holds it), set per segment
 PASSING = 24      # exact stick: 1 while a sliding slip passes through the knee without sticking, set per segment
-N_PARAMS = 25
+MU_KINETIC = 25   # the coulomb law's coefficient while P slides (at most MU; MU itself by default)
+N_PARAMS = 26
 
 #: Contact laws, by code: ``rolling`` (the paper: P never slips, the horizontal reaction is a
 #: multiplier) and ``coulomb`` (P slides once the reaction leaves the friction cone; the slip

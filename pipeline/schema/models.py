@@ -211,9 +211,9 @@ class Friction(Block):
 
 @block
 class Contact(Block):
-    """The contact law at P: ``rolling`` (the paper: P never slips) or ``coulomb`` (P slides while the
-    reaction would leave the friction cone |F_t| <= mu Fz; the sliding force -mu Fz s / |s| is
-    regularised over a slip speed ``width``, m/s). ``stick``: ``exact`` holds a stuck P by the rolling
+    """The contact law at P: ``rolling`` (the paper: P never slips) or ``coulomb`` (P slides once the
+    reaction would leave the friction cone |F_t| <= mu Fz; the sliding force -mu_kinetic Fz s / |s|,
+    mu_kinetic <= mu and mu by default, is regularised over a slip speed ``width``, m/s). ``stick``: ``exact`` holds a stuck P by the rolling
     constraint, with located switches into and out of sliding; ``smooth`` leaves it to the regularised
     law's stiff limit."""
 
@@ -223,14 +223,26 @@ class Contact(Block):
     width: Positive = field(f"give the slip-speed regularisation width in m/s, from 1e-12 to 1, e.g. "
                             f"{DEFAULT_SLIP_WIDTH:g}", DEFAULT_SLIP_WIDTH, ge=1e-12, le=1.0, rule="in [1e-12, 1]")
     stick: Literal["exact", "smooth"] = field("choose exact or smooth", "exact")
+    mu_kinetic: Positive | None = field("give the sliding friction coefficient, in (0, mu], e.g. 0.25, or null "
+                                        "for mu", None, rule="in (0, mu]")
 
     @model_validator(mode="after")
     def _coefficient(self) -> Contact:
         if self.law == "coulomb" and self.mu is None:
             raise invalid("is missing; law coulomb slides beyond mu Fz", fix="give mu, e.g. 0.3", path="mu")
-        if self.law == "rolling" and self.mu is not None:
-            raise invalid(f"is {show(self.mu)}, but law rolling never slides", path="mu",
-                          fix="set law: coulomb to slide beyond mu Fz, or leave mu out (null)")
+        if self.law == "rolling" and (self.mu, self.mu_kinetic) != (None, None):
+            key = "mu" if self.mu is not None else "mu_kinetic"
+            raise invalid(f"is {show(getattr(self, key))}, but law rolling never slides", path=key,
+                          fix="set law: coulomb to slide beyond mu Fz, or leave it out (null)")
+        if self.mu_kinetic is not None and self.mu is not None and self.mu_kinetic != self.mu:
+            if self.mu_kinetic > self.mu:
+                raise invalid(f"is {show(self.mu_kinetic)}, above mu = {show(self.mu)}: a sliding contact grips "
+                              "no more than a stuck one", fix=f"give mu_kinetic <= {show(self.mu)}, or null",
+                              path="mu_kinetic")
+            if self.stick == "smooth":
+                raise invalid(f"is {show(self.mu_kinetic)}, but the smooth stick's regularised force tops out "
+                              "at one coefficient", fix="set stick: exact, or leave mu_kinetic out (null)",
+                              path="mu_kinetic")
         return self
 
 
