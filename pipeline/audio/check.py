@@ -9,9 +9,10 @@
   render whose modes ring longer than a wobble shows little of it) and the flux's dominant
   modulation frequency, over the whole file and in sliding windows.
 
-pyin settings (for speed and to stay honest): the file is decimated by 3 (48 kHz -> 16
-kHz, 44.1 kHz -> 14.7 kHz) when the intended pitch stays below a quarter of the reduced
-rate; the search range is ``[0.8 min, 1.25 max]`` of the intended fundamental; the frame
+pyin settings (for speed and to stay honest): the file is decimated by the largest whole
+factor that keeps :data:`PYIN_RATE_PER_HZ` x the highest intended pitch and
+:data:`PYIN_MIN_RATE_HZ` (the fundamental and its first five harmonics; pyin's cost grows with
+the frame, which holds a fixed time, so with the rate); the search range is ``[0.8 min, 1.25 max]`` of the intended fundamental; the frame
 holds at least four periods of the lowest pitch; the hop is ~32 ms (frames are compared
 with the intended track at their centre times). Frames closer than one frame length to
 either end (fades) and unvoiced frames are left out.
@@ -29,6 +30,10 @@ TOLERANCE_CENTS = 20.0
 #: (cents) for that step to count as a rise or fall.
 RISE_STEP_S = 0.5
 RISE_MIN_CENTS = 10.0
+#: pyin's analysis rate: at least this many times the highest intended pitch, and this many Hz.
+#: The fundamental and five harmonics fit below Nyquist; the median error agrees with a 16 kHz
+#: analysis's to about half a cent on the shipped renders.
+PYIN_RATE_PER_HZ, PYIN_MIN_RATE_HZ = 12.0, 2000.0
 
 
 def load_librosa():
@@ -39,8 +44,10 @@ def load_librosa():
 
 
 def _decimated(y, sr, top_hz):
-    if sr >= 32000 and top_hz < sr / 12:
-        return signal.resample_poly(y, 1, 3), sr / 3
+    """``y`` at ``sr / q``, the lowest rate of a whole factor that holds ``top_hz`` (see the module)."""
+    q = int(sr // max(PYIN_MIN_RATE_HZ, PYIN_RATE_PER_HZ * top_hz))
+    if q > 1:
+        return signal.resample_poly(y, 1, q), sr / q
     return y, float(sr)
 
 
