@@ -304,11 +304,13 @@ def cmd_run(args):
             _scene_pipeline(scene, quiet=args.quiet, force=args.force)
     else:
         # Each worker runs whole scenes; the stages' own lines are the progress (no live bars).
+        # The longest simulated scenes go first, so that no worker is left alone with one at the end.
         methods = multiprocessing.get_all_start_methods()
         context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
         with context.Pool(jobs, initializer=_line_buffered) as pool:  # leaving it terminates the workers
             options = dict(quiet=True, force=args.force)
-            for result in [pool.apply_async(_scene_pipeline, (scene,), options) for scene in pending]:
+            for result in [pool.apply_async(_scene_pipeline, (scene,), options)
+                           for scene in sorted(pending, key=lambda scene: scene.t_end, reverse=True)]:
                 result.get()
     _index([scene.name for scene in scenes], data="data", reports="reports", force=args.force)
 
