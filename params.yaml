@@ -13,7 +13,7 @@ scenes:
     friction: {sign: smooth, width: 1e-7}
     contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
-             precision: float64}
+             precision: float64, store: null}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null
@@ -27,7 +27,7 @@ scenes:
     friction: {sign: smooth, width: 1e-7}
     contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
-             precision: float64}
+             precision: float64, store: null}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null
@@ -41,7 +41,7 @@ scenes:
     friction: {sign: smooth, width: 1e-7}
     contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
-             precision: float64}
+             precision: float64, store: null}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null
@@ -55,7 +55,7 @@ scenes:
     friction: {sign: smooth, width: 1e-7}
     contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
-             precision: float64}
+             precision: float64, store: null}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null
@@ -69,7 +69,7 @@ scenes:
     friction: {sign: smooth, width: 1e-7}
     contact: {law: coulomb, mu: 0.3, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
-             precision: float64}
+             precision: float64, store: null}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, contact, rise_fit]
     audio: null
@@ -83,7 +83,7 @@ scenes:
     friction: {sign: smooth, width: 1e-7}
     contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 0.02, max_steps: 20000000, method: auto, max_memory_mb: 4096,
-             precision: float32}
+             precision: float32, store: null}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, contact, rise_fit]
     audio: {kinds: [pitch]}
@@ -97,7 +97,7 @@ scenes:
     friction: {sign: smooth, width: 1e-7}
     contact: {law: coulomb, mu: 0.3, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-11, fs: null, theta_min_deg: 0.02, max_steps: 20000000, method: auto, max_memory_mb: 4096,
-             precision: float32}   # rtol: sliding's energy budget closes to 3e-9 (2.7e-8 at 1e-10)
+             precision: float32, store: null}   # rtol: sliding's energy budget closes to 3e-9 (2.7e-8 at 1e-10)
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, contact, rise_fit]
     audio: {kinds: [pitch]}

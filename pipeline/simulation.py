@@ -19,6 +19,7 @@ from .physics.dynamics import contact_switch, friction_switch, holding_ratio
 from .physics.friction import EXACT
 from .physics.kinematics import rotation_matrix
 from .schema.errors import SceneError
+from .schema.signals import signals_of
 
 #: What the generic loop is bound to for the disk (:func:`pipeline.integrate.rk.compile_loop`).
 DISK_BINDINGS = dict(rhs=physics.rhs, events=physics.events, n_events=len(physics.EVENT_NAMES),
@@ -62,16 +63,14 @@ DISK = driver.System(rhs=physics.rhs, events=physics.events, event_names=physics
                      start=switching.start, switch=switching.switch, watched_events=watched_events)
 
 
-SIGNALS = ("t", "x1", "y1", "z1", "phi", "theta", "psi", "w1", "phidot", "thetadot", "psidot", "w1dot",
-           "Fx", "Fy", "Fz", "energy", "dissipated")
-#: Signals a run under Coulomb contact adds: the slip velocity of the material point at P, m/s.
-SLIP_SIGNALS = ("slip_x", "slip_y")
-
-
 def stored_signals(scene):
-    """The signal names ``trajectory.npz`` holds for ``scene``: :data:`SIGNALS`, and
-    :data:`SLIP_SIGNALS` under Coulomb contact."""
-    return SIGNALS + SLIP_SIGNALS if scene.contact.law == "coulomb" else SIGNALS
+    """The signal names ``trajectory.npz`` holds for ``scene``: those ``solver.store`` names and
+    ``t``, or (``store: null``) every signal of its contact law
+    (:func:`pipeline.schema.signals.signals_of`), in that order."""
+    every = signals_of(scene.contact.law)
+    if scene.solver.store is None:
+        return every
+    return tuple(name for name in every if name == "t" or name in scene.solver.store)
 
 
 @dataclass

@@ -72,6 +72,11 @@ SCENES = [
     ("rtol too loose", changed("solver", {"rtol": 0.5}), "solver.rtol"),
     ("mu negative", changed("mu", [-0.1]), "mu"),
     ("model unknown", changed("model", "elastic"), "model"),
+    ("store an unknown signal", changed("solver", {"store": ["theta", "omega"]}), "solver.store[1]: unknown signal"),
+    ("store a slip without sliding", changed("solver", {"store": ["slip_x"]}), "solver.store[0]"),
+    ("store lacking what natural reads", changed("solver", {"store": ["w1", "theta", "phidot", "psidot", "Fx", "Fy",
+                                                                      "Fz"]}),
+     "solver.store: lacks thetadot, which analysis natural reads"),
 ]
 
 
@@ -200,8 +205,11 @@ def test_interrupted_run_leaves_the_previous_outputs_whole(workdir, sig):
     slow["t_end"] = 200
     slow.setdefault("solver", {})["method"] = "dop853"
     (workdir / "slow.yaml").write_text(yaml.safe_dump(slow))
+    # Ctrl-C's default restored: a suite started in the background (``pytest &``) hands its
+    # children SIGINT ignored, and Python then leaves it so.
     proc = subprocess.Popen([sys.executable, "-m", "pipeline", "simulate", "slow.yaml", "-o", "out"],
-                            cwd=workdir, stderr=subprocess.PIPE, text=True)
+                            cwd=workdir, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     line = proc.stderr.readline()  # the first progress line: integration has started
     assert "simulate" in line, line
     time.sleep(0.3)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from pipeline.simulation import SIGNALS
+from pipeline.schema.signals import SIGNALS
 
 SCENE = {
     "disk": {"E": "193e9", "rho": 7860, "nu": 0.3, "R": 0.5, "c": 0.01},

@@ -9,6 +9,7 @@ import pytest
 from pipeline.simulation import BYTES_PER_SAMPLE, RESIDUAL_BLOCK, RESIDUAL_BLOCK_BYTES, working_memory_mb
 from pipeline.stages import run_analyze, run_simulate
 from pipeline.stages.common import load_run
+from pipeline.stages.report import planned_figures
 from pipeline.stages.simulate import stored
 
 from conftest import make_scene
@@ -33,6 +34,29 @@ def test_float32_storage_halves_the_trajectory_and_keeps_the_analysis(tmp_path):
     record = json.loads((tmp_path / "float32" / "run.json").read_text())
     assert record["scene"]["solver"]["precision"] == "float32"
     assert record["stored"]["t"] == "float64" and record["stored"]["Fz"] == "float32"
+
+
+def test_a_store_list_keeps_what_it_names_and_the_same_analysis(tmp_path):
+    """solver.store: trajectory.npz holds t and the named signals, the analysis that reads them reports
+    the same numbers as from every signal, and the report plans only the figures it can draw."""
+    keep = ["w1", "theta", "phidot", "psidot", "Fx", "Fy", "Fz"]
+    summaries = {}
+    for name, store in (("all", None), ("some", keep)):
+        out = tmp_path / name
+        run_simulate(make_scene("steel", t_end=6.0, analysis=["forced", "contact", "rise_fit"],
+                                solver={"store": store}), out)
+        summaries[name] = run_analyze(out)
+    with np.load(tmp_path / "some" / "trajectory.npz") as npz:
+        assert sorted(npz.files) == sorted(["t", *keep])
+    size = {name: (tmp_path / name / "trajectory.npz").stat().st_size for name in summaries}
+    assert size["some"] / size["all"] < 0.5                       # 8 of the 17 signals
+    for block, key in (("forced", "ratio_psidot_median"), ("forced", "correlation_psidot"),
+                       ("contact", "min_normal_N"), ("rise_fit", "n")):
+        assert summaries["some"][block][key] == summaries["all"][block][key], (block, key)
+    planned = {name for name, _ in planned_figures(tmp_path / "some")}
+    assert {"w1.png", "normal.png", "spectrogram_Fz.png", "contact.png"} <= planned
+    assert not planned & {"energy.png", "path.png"}
+    assert {"energy.png", "path.png"} <= {name for name, _ in planned_figures(tmp_path / "all")}
 
 
 def test_a_signal_float32_cannot_hold_is_stored_as_float64():

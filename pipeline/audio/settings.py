@@ -7,13 +7,12 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, field_validator
 
 from ..schema.errors import SceneError, invalid, kind_of
+from ..schema.signals import DEFAULT_KINDS, KINDS
 from ..schema.types import Block, Positive, Real, Whole, block, field, validate, whole_number
 from .wav import SAMPLE_RATES, SUBTYPES
 
 __all__ = ["KINDS", "SETTLE_S", "Audio", "audio_settings", "settled"]
 
-#: The renders, in the order they are made.
-KINDS = ("physical", "pitch", "audification")
 
 #: The excitation's fade-in when ``settle_s`` is not given, s (at most a quarter of the run).
 SETTLE_S = 1.0
@@ -30,8 +29,7 @@ class Audio(Block):
     None: :data:`SETTLE_S`, at most a quarter of the run: :func:`settled`).
     """
 
-    kinds: tuple[str, ...] = field(f"give a list from {list(KINDS)}, e.g. [physical, pitch]",
-                                   ("physical", "pitch"))
+    kinds: tuple[str, ...] = field(f"give a list from {list(KINDS)}, e.g. [physical, pitch]", DEFAULT_KINDS)
     sample_rate: Annotated[Literal[SAMPLE_RATES], BeforeValidator(whole_number)] = field("give 44100 or 48000", 48000)
     format: Literal[tuple(SUBTYPES)] = field("give pcm24 or float", "pcm24")
     transpose: Positive | None = field("give a factor > 0 (e.g. 128), or leave it out for the default rule", None)

@@ -21,7 +21,9 @@ from ..integrate.rk import METHODS as SOLVER_METHODS
 from ..physics.friction import DEFAULT_SLIP_WIDTH, DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH, SIGN_LAWS
 from ..physics.initial import rolling_velocity
 from ..physics.parameters import CONTACT_LAWS, MODELS
-from .errors import invalid, show
+from .analyses import requested_analyses
+from .errors import SceneError, invalid, show
+from .signals import SIGNALS, SLIP_SIGNALS, missing_reads, requested_kinds, signals_of
 from .types import Block, Free, NonNegative, Positive, Real, Whole, block, field, vector
 from .walk import fields_of, tag
 
@@ -252,8 +254,10 @@ class Solver(Block):
     :func:`pipeline.simulation.sample_rate`), stop angle (deg), step cap,
     the method (``auto``: DOP853, switching to Rodas5P where the motion is stiff), the cap on
     a run's working memory (MB; :func:`pipeline.simulation.disk_problem` refuses a run beyond it)
-    and the precision ``trajectory.npz`` stores the signals in (``float32`` halves the file; the
-    integration and ``t`` are float64 either way, and the stages read the signals back as float64)."""
+    the precision ``trajectory.npz`` stores the signals in (``float32`` halves the file; the
+    integration and ``t`` are float64 either way, and the stages read the signals back as float64)
+    and which signals it stores (``store``: names from :data:`pipeline.schema.signals.SIGNALS`, ``t``
+    always; None: all; the scene refuses a list that lacks what its analyses or renders read)."""
 
     rtol: Real = field("give a relative tolerance in [1e-14, 1e-2] (float64 resolves no finer), e.g. 1e-10",
                        1e-10, ge=1e-14, le=1e-2, rule="in [1e-14, 1e-2]")
@@ -264,6 +268,21 @@ class Solver(Block):
     method: Literal[tuple(SOLVER_METHODS)] = field("choose auto, dop853 or rodas5p", "auto")
     max_memory_mb: Positive = field("give the working memory a run may take, in MB, e.g. 4096", 4096.0)
     precision: Literal["float64", "float32"] = field("choose float64 or float32", "float64")
+    store: tuple[str, ...] | None = field("give a list of signal names, e.g. [theta, phidot, psidot, Fz], or null "
+                                          "for every signal", None)
+
+    @field_validator("store")
+    @classmethod
+    def _known_signals(cls, store):
+        if store is None:
+            return store
+        for i, name in enumerate(store):
+            if name not in SIGNALS + SLIP_SIGNALS:
+                raise invalid(f"unknown signal {name!r}", fix=f"give names from {list(SIGNALS + SLIP_SIGNALS)}",
+                              path=f"[{i}]")
+        if len(set(store)) != len(store):
+            raise invalid(f"a signal is listed twice in {list(store)}", fix="list each signal once")
+        return store
 
 
 @block
@@ -349,6 +368,26 @@ class Scene(Block):
                 raise invalid(f"{what}: {list(qdot[:3])} m/s",
                               fix=f"set them to {[float(v) for v in velocity]} (r1' = rho x omega"
                                   f"{'; x1, y1 may add a slip' if sliding else ''})", path="initial.qdot[0:3]")
+        return self
+
+    @model_validator(mode="after")
+    def _stores_what_is_read(self) -> Scene:
+        """``solver.store`` holds what the scene's analyses and renders read, and no slip without sliding."""
+        store = self.solver.store
+        if store is None:
+            return self
+        for i, name in enumerate(store):
+            if name not in signals_of(self.contact.law):
+                raise invalid(f"{name!r} is a sliding contact's signal, but contact.law rolling never slips",
+                              fix=f"set contact.law: coulomb, or leave {name} out", path=f"solver.store[{i}]")
+        try:
+            analyses = requested_analyses(self)
+        except SceneError:  # a bad analysis list is refused by its own stage, in its own words
+            return self
+        for section, name, lacking in missing_reads(store, analyses, requested_kinds(self.audio)):
+            raise invalid(f"lacks {', '.join(lacking)}, which {section} {name} reads",
+                          fix=f"add {', '.join(lacking)} to solver.store, or drop {name} from {section}",
+                          path="solver.store")
         return self
 
     @model_validator(mode="after")

@@ -30,6 +30,14 @@ DPI = 90
 #: The names a figure of this stage has (a figures.json naming anything else is not followed).
 FIGURE_FILE = re.compile(r"[a-zA-Z0-9_]+\.png")
 TRAJECTORY_FIGURES = ("w1.png", "psidot_k.png", "friction.png", "normal.png", "path.png", "energy.png")
+#: The trajectory's signals each figure reads besides ``t`` (a figure whose signals the run did not
+#: store, ``solver.store``, is not drawn); the figures not named here read the analysis alone.
+FIGURE_READS = {
+    "w1.png": ("w1",), "psidot_k.png": ("psidot",), "friction.png": ("Fx", "Fy"), "normal.png": ("Fz",),
+    "path.png": ("x1", "y1", "phi", "theta"), "energy.png": ("energy", "dissipated"),
+    "spectrogram_w1.png": ("w1", "psidot"), "spectrogram_Fz.png": ("Fz", "psidot"),
+    "natural.png": ("w1", "thetadot"), "contact.png": ("Fz",),
+}
 
 
 def planned_figures(run_dir):
@@ -69,7 +77,10 @@ def planned_figures(run_dir):
     for entry in audio.get("files", []):
         stem = Path(entry["path"]).stem
         plan.append((f"spectrogram_{stem}.png", f"spectrogram of {entry['path']} ({entry['kind']})"))
-    return plan
+    stored = record.get("stored")
+    if stored is None:  # a run.json that does not say (written by hand): every signal is there
+        return plan
+    return [(name, caption) for name, caption in plan if all(signal in stored for signal in FIGURE_READS.get(name, ()))]
 
 
 def _draw(name, s, record, tracks, summary, run_dir):
