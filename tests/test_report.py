@@ -144,3 +144,25 @@ def test_a_spectrogram_of_a_fast_signal_is_drawn_from_its_decimated_band():
     assert f[np.argmax(db)] == pytest.approx(1_900.0, abs=5.0)
     assert db.max() == pytest.approx(10 * np.log10(0.5), abs=0.5)
     assert db[(f > 700) & (f < 800)].max() < db.max() - 60
+
+
+def test_a_long_line_is_drawn_through_the_samples_its_pixels_show():
+    """pixel_envelope keeps, per bin, the first, last, lowest and highest sample of every signal:
+    far fewer samples, each bin's extremes the same, the ends kept, time order kept."""
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 10.0, 500_001)
+    y = np.sin(40.0 * t) + 0.1 * rng.standard_normal(t.size)
+    z = np.cumsum(rng.standard_normal(t.size))
+    kept_t, kept_y, kept_z = figures.pixel_envelope(t, y, z, columns=1000)
+    assert kept_t.size <= 8 * 1000 and kept_t.size < t.size / 50
+    assert np.all(np.diff(kept_t) > 0) and kept_t[0] == t[0] and kept_t[-1] == t[-1]
+    edges = np.searchsorted(t, kept_t)                           # every kept sample is a sample
+    assert np.array_equal(y[edges], kept_y) and np.array_equal(z[edges], kept_z)
+    per = -(-t.size // 1000)                                     # samples per bin
+    for b in (0, 417, t.size // per):
+        inside = (edges >= b * per) & (edges < (b + 1) * per)
+        for full, kept in ((y, kept_y), (z, kept_z)):
+            assert kept[inside].max() == full[b * per:(b + 1) * per].max()
+            assert kept[inside].min() == full[b * per:(b + 1) * per].min()
+    short = np.arange(100.0)
+    assert figures.pixel_envelope(short, short)[0] is short      # nothing to thin

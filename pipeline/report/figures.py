@@ -12,22 +12,77 @@ from scipy import signal
 
 WIDE = (9.0, 3.2)
 TALL = (9.0, 4.2)
-#: Columns (segments) a spectrogram computes at most: about the pixels across its axes, twice.
+#: Columns of data a figure draws at most across its axes, about twice their pixels: a
+#: spectrogram's segments, and the bins of a long line (:func:`pixel_envelope`).
 MAX_COLUMNS = 1200
+#: Fixed margins, inches: room for the tick labels and the axis label (left, bottom), a title
+#: line (top, per line), and a colorbar with its label (right, with one). Fixed rather than a
+#: layout engine's: constrained layout took ~40 % of the time of drawing a scene's figures.
+LEFT_IN, RIGHT_IN, BOTTOM_IN, TITLE_LINE_IN, COLORBAR_IN = 0.85, 0.25, 0.55, 0.25, 1.15
+#: Between stacked panels, inches: sharing the x axis (no labels between), or each with its own.
+SHARED_GAP_IN, LABELLED_GAP_IN = 0.3, 0.95
+
+
+def _figure(size, rows=1, *, title_lines=1, shared=True, colorbar=False, height_ratios=None):
+    """A figure of ``rows`` stacked axes within fixed margins (inches, see :data:`LEFT_IN`).
+
+    ``shared``: the panels share the x axis (labels on the lowest only); else each has its own
+    title and labels. Returns the figure and its array of axes, shape (rows,).
+    """
+    width, height = size
+    fig = Figure(figsize=size)
+    top_in = 0.1 + TITLE_LINE_IN * title_lines
+    gap_in = SHARED_GAP_IN if shared else LABELLED_GAP_IN
+    panel_in = (height - top_in - BOTTOM_IN - gap_in * (rows - 1)) / rows
+    fig.subplots_adjust(left=LEFT_IN / width, right=1 - (COLORBAR_IN if colorbar else RIGHT_IN) / width,
+                        bottom=BOTTOM_IN / height, top=1 - top_in / height, hspace=gap_in / panel_in)
+    axes = fig.subplots(rows, 1, squeeze=False, sharex=shared and rows > 1, height_ratios=height_ratios)
+    return fig, axes[:, 0]
 
 
 def _axes(title, xlabel, ylabel, size=WIDE):
-    fig = Figure(figsize=size, layout="constrained")
-    ax = fig.subplots()
+    fig, (ax,) = _figure(size, title_lines=title.count("\n") + 1)
     ax.set(title=title, xlabel=xlabel, ylabel=ylabel)
     ax.grid(alpha=0.3)
     return fig, ax
 
 
+def pixel_envelope(t, *ys, columns=MAX_COLUMNS):
+    """The samples of a long line that its picture shows: per column of ``columns`` equal bins,
+    the first, last, lowest and highest sample of each of ``ys``, in time order (M4 aggregation,
+    Jugel et al. 2014: the line drawn through them covers the same pixels as through all).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        The abscissa, increasing.
+    *ys : ndarray, shape (n,)
+        Finite ordinates sharing ``t``.
+
+    Returns
+    -------
+    t, *ys : ndarray, shape (m,)
+        ``m <= 4 * len(ys) * columns``; the arrays unchanged when that is not fewer than n.
+    """
+    n = t.size
+    if n <= 4 * len(ys) * columns:
+        return (t, *ys)
+    per = -(-n // columns)
+    bins = -(-n // per)
+    starts = np.arange(bins) * per
+    keep = [starts, np.minimum(starts + per, n) - 1]
+    padded = bins * per
+    for y in ys:
+        blocks = np.pad(y, (0, padded - n), mode="edge").reshape(bins, per)
+        keep += [starts + np.argmin(blocks, axis=1), starts + np.argmax(blocks, axis=1)]
+    index = np.unique(np.minimum(np.concatenate(keep), n - 1))
+    return (t[index], *(y[index] for y in ys))
+
+
 def time_series(t, y, *, title, ylabel, label=None):
     """One signal against time (the paper's Figs. 3-6, 8, 10, 11 on their own axes)."""
     fig, ax = _axes(title, "t (s)", ylabel)
-    ax.plot(t, y, lw=0.6, label=label)
+    ax.plot(*pixel_envelope(t, y), lw=0.6, label=label)
     if label:
         ax.legend(loc="best")
     return fig
@@ -71,17 +126,16 @@ def spectrogram(x, fs, *, title, fmax, overlays=(), window_s=None, zoom_hz=None)
                                      nfft=max(4 * window, 1024), detrend="linear", scaling="spectrum")
     db = 10 * np.log10(power + 1e-300)
     panels = [(fmax, "full band")] + ([(zoom_hz, "forced band")] if zoom_hz else [])
-    fig = Figure(figsize=(9.0, 3.6 * len(panels)), layout="constrained")
-    axes = fig.subplots(len(panels), 1, squeeze=False)
+    fig, axes = _figure((9.0, 3.6 * len(panels)), len(panels), shared=False, colorbar=True)
     dt, df = (t[1] - t[0] if t.size > 1 else window / fs), f[1] - f[0]
-    for ax, (top_hz, label) in zip(axes[:, 0], panels):
+    for ax, (top_hz, label) in zip(axes, panels):
         keep = f <= top_hz + df
         top = float(np.max(db[keep])) if keep.any() else 0.0
         # An image of the uniform grid (cells centred on t and f), resampled to the figure's pixels.
         image = ax.imshow(db[keep], origin="lower", aspect="auto", interpolation="antialiased",
                           extent=(t[0] - dt / 2, t[-1] + dt / 2, f[0] - df / 2, f[keep][-1] + df / 2),
                           vmin=top - 80, vmax=top, cmap="viridis")
-        fig.colorbar(image, ax=ax, label="power (dB)")
+        fig.colorbar(image, ax=ax, label="power (dB)", fraction=0.05, pad=0.015)
         for tt, hz, name, style in overlays:
             ax.plot(tt, hz, style, lw=1.0, ms=3, label=name)
         ax.set(title=f"{title} ({label})", xlabel="t (s)", ylabel="frequency (Hz)", ylim=(0, top_hz))
@@ -101,8 +155,7 @@ def rise_on_log_axes(t, hz, hz_err, fit, *, title):
         :func:`pipeline.analysis.rise.fit_rise` of the track (``n``, ``t0``, ``A``, ``window_s``,
         ``local_exponent``).
     """
-    fig = Figure(figsize=TALL, layout="constrained")
-    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
+    fig, (top, bottom) = _figure(TALL, 2, height_ratios=(2, 1))
     tau = fit["t0"] - t
     ok = np.isfinite(hz) & (tau > 0)
     top.errorbar(tau[ok], hz[ok], yerr=hz_err[ok], fmt=".", ms=2, lw=0.5, alpha=0.6, label="measured")
@@ -131,8 +184,7 @@ def motion_exponents(theta_fit, phidot_fit, *, title):
     theta_fit, phidot_fit : dict
         ``rise_fit_theta`` and ``rise_fit_phidot`` of an analysis (:func:`pipeline.analysis.rise.fit_rise`).
     """
-    fig = Figure(figsize=TALL, layout="constrained")
-    axes = fig.subplots(2, 1, sharex=True)
+    fig, axes = _figure(TALL, 2)
     for ax, fit, key, label in ((axes[0], theta_fit, "theta", "n: theta ~ tau^n"),
                                 (axes[1], phidot_fit, "phidot", "n: phi' ~ tau^-n")):
         local = (fit or {}).get("local_exponent") or {"t0_minus_t_s": [], "n": [], "n_err": []}
@@ -152,8 +204,7 @@ def motion_exponents(theta_fit, phidot_fit, *, title):
 
 def fitted_track(t, hz, hz_err, hz_model, *, title):
     """A measured frequency track with the fitted model's over it, and the residuals (Hz, s)."""
-    fig = Figure(figsize=TALL, layout="constrained")
-    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
+    fig, (top, bottom) = _figure(TALL, 2, height_ratios=(2, 1))
     top.errorbar(t, hz, yerr=hz_err, fmt=".", ms=2, lw=0.5, alpha=0.6, label="measured")
     top.plot(t, hz_model, "r-", lw=1.2, label="fitted model")
     top.set(ylabel="frequency (Hz)", title=title)
@@ -178,14 +229,13 @@ def contact_diagnostics(t, ratio, fz_t, fz, *, mu, slip_onset, liftoff_s, min_no
     """|F_t|/Fz against each mu with the slip onsets, and Fz with its minimum / lift-off; under
     Coulomb contact (``sliding``: :func:`pipeline.analysis.contact.sliding_phases`) the sliding
     segments shaded, where |F_t|/Fz is the contact's own mu."""
-    fig = Figure(figsize=(9.0, 5.5), layout="constrained")
-    top, bottom = fig.subplots(2, 1, sharex=True)
+    fig, (top, bottom) = _figure((9.0, 5.5), 2)
     for k, (start, end) in enumerate((sliding or {}).get("segments", [])):
         for ax in (top, bottom):
             ax.axvspan(start, end, color="tab:orange", alpha=0.2, lw=0,
                        label=f"sliding: {sliding['sliding_s']:.3g} s in {sliding['n_segments']} segment(s)"
                        if k == 0 and ax is top else None)
-    top.plot(t, ratio, lw=0.6, label="|F_t| / Fz (friction rolling needs)" if sliding is None else "|F_t| / Fz")
+    top.plot(*pixel_envelope(t, ratio), lw=0.6, label="|F_t| / Fz (friction rolling needs)" if sliding is None else "|F_t| / Fz")
     for m in mu:
         line = top.axhline(m, ls="--", lw=0.8)
         onset = slip_onset.get(f"{m:g}")
@@ -195,7 +245,7 @@ def contact_diagnostics(t, ratio, fz_t, fz, *, mu, slip_onset, liftoff_s, min_no
     top.set_ylim(0, max(1.2 * max(mu), 1e-3))
     top.legend(loc="upper left", fontsize="small")
     top.grid(alpha=0.3)
-    bottom.plot(fz_t, fz, lw=0.5, label="Fz")
+    bottom.plot(*pixel_envelope(fz_t, fz), lw=0.5, label="Fz")
     bottom.axhline(0.0, color="k", lw=0.6)
     t_min, f_min = min_normal
     bottom.plot([t_min], [f_min], "rv", label=f"min Fz = {f_min:.4g} N at {t_min:.3g} s")
@@ -209,15 +259,15 @@ def contact_diagnostics(t, ratio, fz_t, fz, *, mu, slip_onset, liftoff_s, min_no
 
 def energy_budget(t, energy, dissipated):
     """E(t), the dissipated work W(t), and the closure error E + W - E(0)."""
-    fig = Figure(figsize=(9.0, 5.0), layout="constrained")
-    top, bottom = fig.subplots(2, 1, sharex=True)
+    fig, (top, bottom) = _figure((9.0, 5.0), 2)
+    closure = (energy + dissipated - energy[0] - dissipated[0]) / abs(energy[0])
+    t, energy, dissipated, closure = pixel_envelope(t, energy, dissipated, closure)
     top.plot(t, energy, label="E = T + V_g + V_e")
     top.plot(t, dissipated, label="W dissipated")
     top.plot(t, energy + dissipated, "k--", lw=0.8, label="E + W")
     top.set(ylabel="J", title="Energy budget")
     top.legend(loc="best")
     top.grid(alpha=0.3)
-    closure = (energy + dissipated - energy[0] - dissipated[0]) / abs(energy[0])
     bottom.plot(t, closure, lw=0.6)
     bottom.set(xlabel="t (s)", ylabel="(E + W - E(0)) / E(0)")
     bottom.grid(alpha=0.3)
