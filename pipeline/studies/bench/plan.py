@@ -62,6 +62,13 @@ SCIPY_CAP_S = 4.0
 #: minutes to hours at any tolerance (their step is held by stability, not accuracy).
 SCIPY_RUN_CAP_S = 8.0
 
+#: scipy's explicit methods on a stiff scene (its reference took implicit steps) are stopped
+#: after this long, s: held by stability on the stiff stretches, no tolerance of theirs
+#: finishes (RK45 and DOP853 run past an 8 s cap at 1e-3 on every stiff scene), and two seconds
+#: show it as eight do.
+STIFF_EXPLICIT_RUN_CAP_S = 2.0
+EXPLICIT_SCIPY_METHODS = ("RK45", "DOP853")
+
 #: A reference check is stopped after this long, s (it is then recorded as unfinished): Radau's,
 #: the independent method, gets minutes; DOP853's, run where the motion is not stiff, seconds.
 CHECK_RUN_CAP_S = {"Radau": 150.0, "DOP853": 20.0}

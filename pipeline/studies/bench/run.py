@@ -10,7 +10,7 @@ from ...report.docs import unreached_reason
 from ...simulation import simulate
 from .checks import kernel_profile, linearity_check, load_average, machine_info, main_job_times, memory_check
 from .plan import (CHECK_RUN_CAP_S, FAILED_IN_A_ROW, FULL_TOLERANCES, METHODS, QUICK_METHODS, QUICK_T_END, QUICK_TOLERANCES,
-                   REF_RTOL, SCIPY_CAP_S, SCIPY_RUN_CAP_S, bench_scenes)
+                   REF_RTOL, SCIPY_CAP_S, SCIPY_RUN_CAP_S, STIFF_EXPLICIT_RUN_CAP_S, bench_scenes)
 from .plots import plot
 from .scoring import ERROR_SIGNALS, MIN_SPAN, TARGETS, target_key
 from .work_precision import bench_scene
@@ -131,7 +131,8 @@ def run_bench(*, scenes=None, out_dir="reports/bench", tolerances=None, methods=
         "settings": {
             "repeats": repeats, "methods": list(methods), "tolerances": grid, "error_signals": list(ERROR_SIGNALS),
             "targets": [target_key(t) for t in TARGETS], "reference_rtol": REF_RTOL,
-            "scipy_cap_s": SCIPY_CAP_S, "scipy_run_cap_s": SCIPY_RUN_CAP_S, "check_run_cap_s": CHECK_RUN_CAP_S,
+            "scipy_cap_s": SCIPY_CAP_S, "scipy_run_cap_s": SCIPY_RUN_CAP_S,
+            "stiff_explicit_run_cap_s": STIFF_EXPLICIT_RUN_CAP_S, "check_run_cap_s": CHECK_RUN_CAP_S,
             "failed_in_a_row": FAILED_IN_A_ROW, "min_span": MIN_SPAN,
             "error": "per signal max_k |x_k - x_ref,k| / max_k |x_ref,k| over the samples both runs hold; "
                      "the run's error is the max over the signals",

@@ -1,7 +1,7 @@
 """One scene's work-precision sweep: every method over its tolerances, scored and timed."""
 from ...simulation import sample_rate
-from .plan import (COMPILED_METHODS, FAILED_IN_A_ROW, METHODS, OURS, OURS_EXPLICIT, PEER_METHODS, PROJECT_METHODS,
-                   SCIPY_CAP_S, SCIPY_RUN_CAP_S)
+from .plan import (COMPILED_METHODS, EXPLICIT_SCIPY_METHODS, FAILED_IN_A_ROW, METHODS, OURS, OURS_EXPLICIT,
+                   PEER_METHODS, PROJECT_METHODS, SCIPY_CAP_S, SCIPY_RUN_CAP_S, STIFF_EXPLICIT_RUN_CAP_S)
 from .runs import first_run_ours, first_run_peer, peer_unavailable, reference
 from .scoring import TARGETS, cost_at_error, score, speedups, target_key
 from .timing import set_medians, time_rounds
@@ -13,7 +13,8 @@ def bench_scene(scene, *, tolerances, repeats, quick, methods=METHODS, progress=
     as not run."""
     say = progress or (lambda msg: None)
     ref, ref_info = reference(scene, quick=quick, progress=progress)
-    cap, run_cap, floor = SCIPY_CAP_S, SCIPY_RUN_CAP_S, ref_info["error_estimate"]
+    cap, floor = SCIPY_CAP_S, ref_info["error_estimate"]
+    stiff = ref_info["implicit_steps"] > 0
     run_methods, methods, ours_points = methods, {}, []
     for method in METHODS:
         kind = ("project" if method in PROJECT_METHODS else
@@ -32,6 +33,7 @@ def bench_scene(scene, *, tolerances, repeats, quick, methods=METHODS, progress=
             if method in PROJECT_METHODS:
                 pt = first_run_ours(scene, rtol, method=PROJECT_METHODS[method])
             else:
+                run_cap = STIFF_EXPLICIT_RUN_CAP_S if stiff and method in EXPLICIT_SCIPY_METHODS else SCIPY_RUN_CAP_S
                 pt = first_run_peer(scene, method, rtol, wall_cap=run_cap)
             row = score(pt.row, pt.signals, ref)
             pt.signals = None  # scored: the timing rounds need only the row
