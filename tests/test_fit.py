@@ -68,6 +68,15 @@ def test_the_known_values_come_back_within_their_uncertainty(heard, free, start)
     assert names == [k for k in free] and np.allclose(np.diag(matrix), 1.0)
 
 
+def test_the_heard_end_is_the_motion_s_end_within_its_uncertainty(heard):
+    """The nutation's vibrato at the end loses the frames 0.6 s before the stop; the band's level
+    finds it, and the uncertainty holds the methods' spread."""
+    summary = json.loads((heard / "listen.json").read_text())
+    stop = simulate(toy(), fs=1000.0).t_stop + LEAD_S
+    assert summary["end_methods"]["heard_s"] < stop - 0.3
+    assert abs(summary["end_s"] - stop) <= 3 * summary["end_err_s"] and summary["end_err_s"] < 0.5
+
+
 def test_a_free_offset_starts_where_the_scene_reaches_the_first_heard_frequency():
     """A whirr heard only from 43 s of a recording whose disk was set spinning at 0 s: the offset's
     start is where the model's track first reaches the first frame's frequency."""

@@ -91,6 +91,18 @@ def test_the_same_recording_changed_gives_the_same_answers(change, tmp_path, ref
     assert abs(fit["t0"] + shift - ref["t0"]) <= 3 * np.hypot(fit["t0_err"], ref["t0_err"])
 
 
+@pytest.mark.parametrize("snr_db", [0.0, -3.0])
+def test_in_noise_the_end_is_followed_past_the_last_frame_to_the_stop(snr_db, tmp_path):
+    """The fast end falls below the frames' SNR before the tone stops (0.2 s early at 0 dB, 1 s at
+    -3 dB): followed along the fit, the end comes back within its uncertainty."""
+    x, sr = whirr(snr_db=snr_db, seed=1)
+    summary = listen(write(tmp_path / "noisy.wav", x, sr, subtype="PCM_24"), fmin_hz=50.0)[0]
+    methods = summary["end_methods"]
+    assert methods["heard_s"] < STOP_S - 0.15                   # the frames alone stop short
+    assert methods["followed_s"] > methods["heard_s"] + 0.15
+    assert abs(summary["end_s"] - STOP_S) <= 3 * summary["end_err_s"] and summary["end_err_s"] < 0.1
+
+
 def test_the_project_s_own_tone_is_heard_at_its_pitch(tmp_path):
     """The renderer's phase-continuous tone (fundamental and 3 harmonics, 1/k) of a known rise."""
     sr = 22050

@@ -20,7 +20,9 @@ Pure functions on arrays (no files). Two passes:
 
 The whirr (:func:`whirr`) is the longest stretch of refined frames with gaps of at most
 :data:`MAX_GAP_S`, lasting at least :data:`MIN_WHIRR_S`; it ends where the tone stops: the
-motion's end.
+motion's end. In noise the fast end of the whirr falls below the refined frames' SNR before
+it stops, so :func:`continuation_end` follows the tone past its last refined frame along the
+extrapolated fit, for as long as it stands above a control path.
 """
 from dataclasses import dataclass
 
@@ -49,6 +51,19 @@ MIN_WHIRR_DENSITY = 0.5
 #: :data:`CONTRAST_FRAMES` frames, stands this many robust standard deviations above the frame's
 #: candidates (in white noise alone the path, the largest of ~700, sits at 1.8, at most ~4).
 VOICED_CONTRAST, CONTRAST_FRAMES = 5.0, 5
+
+
+#: Following the tone past its last refined frame (:func:`continuation_end`): the band about the
+#: fit's extrapolated path (relative half-width), the factor of the control path (the band about
+#: 0.8 x the path holds no harmonic of it up to the fourth), the running median (frames) and the
+#: margin (dB) by which the path's SNR must stand above the control's.
+CONTINUATION_BAND, CONTROL_FACTOR, CONTINUATION_FRAMES, CONTINUATION_DB = 0.06, 0.8, 15, 3.0
+#: How far it looks past the last frame, s, and up to which multiple of the last frame's frequency.
+CONTINUATION_LOOK_S, CONTINUATION_TOP = 1.0, 2.0
+#: The tone's level in its band (:func:`level_end`): its level over the last LEVEL_ON_S s before
+#: the last frame, the smoothing of the band's power, s, how long it must stay below half-way
+#: (in dB) to the floor after it, s, and the least contrast between level and floor, dB.
+LEVEL_ON_S, LEVEL_SMOOTH_S, LEVEL_HOLD_S, LEVEL_CONTRAST_DB = 0.5, 0.05, 0.1, 10.0
 
 
 @dataclass(frozen=True)
@@ -196,3 +211,124 @@ def whirr(track, *, max_gap_s=MAX_GAP_S):
     if spans[longest] < MIN_WHIRR_S or ends[longest] - starts[longest] + 1 < MIN_WHIRR_DENSITY * spans[longest] / hop:
         return None
     return int(good[starts[longest]]), int(good[ends[longest]])
+
+
+def path_snr(x, sr, t, f0, *, hop_s, rel_band):
+    """Local SNR (power ratio) of the strongest of the first harmonics of a given path.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Signal sampled at ``sr`` Hz.
+    t, f0 : ndarray, shape (m,)
+        The path: times (s, spaced by ``hop_s``) and its fundamental (Hz).
+    hop_s, rel_band : float, keyword-only
+        Spacing of the frames, s, and the band searched about ``k f0`` (relative half-width).
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        Largest SNR over the harmonics (``track_adaptive``'s, windows of :data:`CYCLES` periods of
+        f0); 0 where no harmonic's band holds a peak, NaN where no window fits in the signal.
+    """
+    snr = []
+    for k in range(1, REFINED_HARMONICS + 1):
+        if k * np.max(f0) * (1.0 + rel_band) >= sr / 2.0:
+            break
+        track = track_adaptive(x, sr, f_guess=(t, k * f0), rel_band=rel_band, cycles=CYCLES * k, hop_s=hop_s,
+                               min_snr=0.0)
+        snr.append(np.interp(t, track.t, np.nan_to_num(track.snr, nan=0.0), left=np.nan, right=np.nan))
+    with np.errstate(all="ignore"):
+        return np.nanmax(np.array(snr), axis=0) if snr else np.full(t.shape, np.nan)
+
+
+def continuation_end(x, sr, *, t_last, f_last, fit, hop_s, fmax):
+    """Where the tone stops, followed past its last refined frame along the fit's extrapolation.
+
+    From ``t_last`` on, the path f = A (t0 - t)^-n of ``fit`` (up to :data:`CONTINUATION_TOP`
+    x ``f_last``, ``fmax`` and :data:`CONTINUATION_LOOK_S`) is compared with a control path
+    :data:`CONTROL_FACTOR` x below it in the same frames (the same noise, clatter and room): the
+    tone goes on while the running median over :data:`CONTINUATION_FRAMES` frames of their SNRs'
+    ratio (:func:`path_snr`) stays :data:`CONTINUATION_DB` above 0 dB. A tone below the refined
+    frames' SNR is so still heard (a whirr at 0 dB SNR, its last refined frame 0.2 s before its
+    stop, is followed to within 0.03 s of it); a stop is not passed, nor is a room's ringing at
+    the last pitch, which the rising path leaves within a few frames.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Signal sampled at ``sr`` Hz.
+    t_last, f_last : float, keyword-only
+        The last refined frame: its time (s) and fundamental (Hz).
+    fit : dict
+        ``A``, ``n``, ``t0`` of :func:`pipeline.analysis.rise.fit_rise` on the whirr's frames.
+    hop_s, fmax : float, keyword-only
+        Spacing of the frames, s, and the top of the search band, Hz.
+
+    Returns
+    -------
+    float
+        The last frame at which the tone stands above the control, s; ``t_last`` when none after it does.
+    """
+    t = np.arange(t_last, min(t_last + CONTINUATION_LOOK_S, x.size / sr), hop_s)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        f0 = fit["A"] * (fit["t0"] - t) ** -fit["n"]
+    reach = np.isfinite(f0) & (f0 > 0) & (f0 <= min(fmax, CONTINUATION_TOP * f_last))
+    stop = int(np.argmin(reach)) if not reach.all() else t.size  # the path's reach, from t_last on
+    if stop < 2:
+        return float(t_last)
+    t, f0 = t[:stop], f0[:stop]
+    on = path_snr(x, sr, t, f0, hop_s=hop_s, rel_band=CONTINUATION_BAND)
+    off = path_snr(x, sr, t, CONTROL_FACTOR * f0, hop_s=hop_s, rel_band=CONTINUATION_BAND)
+    floor = 1e-3  # a band without a peak: 30 dB below a unit SNR
+    ratio_db = 10.0 * np.log10(np.maximum(np.nan_to_num(on), floor) / np.maximum(np.nan_to_num(off), floor))
+    heard = ndimage.median_filter(ratio_db, CONTINUATION_FRAMES, mode="nearest") > CONTINUATION_DB
+    gone = np.flatnonzero(~heard)
+    last = (gone[0] - 1) if gone.size else t.size - 1
+    return float(t[last]) if last >= 0 else float(t_last)
+
+
+def level_end(x, sr, *, t_last, f_last):
+    """Where the tone's band falls silent after its last refined frame, or None.
+
+    The band from 0.7 ``f_last`` to :data:`CONTINUATION_TOP` x the :data:`REFINED_HARMONICS`-th
+    harmonic of ``f_last`` (band-passed, its power smoothed over :data:`LEVEL_SMOOTH_S`) holds the
+    tone at its level over the :data:`LEVEL_ON_S` s before ``t_last``; after it, the floor is the
+    band's 10th percentile. The tone ends at the first moment past ``t_last`` from which the band
+    stays below half-way between the two (in dB) for :data:`LEVEL_HOLD_S`. Model-free: it follows
+    a tone whose pitch the frames lost (a nutation's fast vibrato at the end of a toy's whirr),
+    and it says nothing (None) where level and floor lie less than :data:`LEVEL_CONTRAST_DB`
+    apart (a tone at a few dB above broadband noise).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Signal sampled at ``sr`` Hz.
+    t_last, f_last : float, keyword-only
+        The last refined frame: its time (s) and fundamental (Hz).
+
+    Returns
+    -------
+    float or None
+        The time the band falls silent, s (>= ``t_last``).
+    """
+    start = max(0, int((t_last - LEVEL_ON_S - 4.0 * LEVEL_SMOOTH_S) * sr))
+    lo, hi = 0.7 * f_last, min(0.45 * sr, 1.1 * CONTINUATION_TOP * REFINED_HARMONICS * f_last)
+    if not lo < hi or x.size - start < 8 * int(LEVEL_SMOOTH_S * sr):
+        return None
+    band = signal.sosfiltfilt(signal.butter(4, [lo, hi], btype="band", fs=sr, output="sos"), x[start:])
+    power = ndimage.uniform_filter1d(band * band, max(1, int(LEVEL_SMOOTH_S * sr)))
+    hop = max(1, int(0.1 * LEVEL_SMOOTH_S * sr))
+    t = (start + np.arange(0, band.size, hop)) / sr
+    level = 10.0 * np.log10(power[::hop] + 1e-30)
+    before, after = (t >= t_last - LEVEL_ON_S) & (t <= t_last), t > t_last
+    if before.sum() < 2 or after.sum() < 2:
+        return None
+    on, floor = float(np.median(level[before])), float(np.percentile(level[after], 10))
+    if on - floor < LEVEL_CONTRAST_DB:
+        return None
+    hold = max(1, int(round(LEVEL_HOLD_S * sr / hop)))
+    quiet = after & (level < 0.5 * (on + floor))
+    stays = ndimage.minimum_filter1d(quiet.astype(np.int8), hold, origin=-(hold // 2))  # quiet from here on for hold
+    where = np.flatnonzero(stays > 0)
+    return float(t[where[0]]) if where.size else None

@@ -65,6 +65,47 @@ def end_of_tone(track, last, *, window_s):
     return float(track.t[last]), float(np.hypot(0.5 * window_s, track.t[last] - track.t[full]))
 
 
+def tone_end(recording, track, last, *, fit, hop_s, fmax_hz):
+    """When the whirr stops, by three methods, and the estimate with the uncertainty their spread gives.
+
+    ``heard_s`` is the whirr's last refined frame (:func:`end_of_tone`); in noise the fast end
+    falls below the frames' SNR before the tone stops, so it is a lower bound. ``followed_s``
+    follows the tone on along the fit's extrapolation (:func:`pipeline.analysis.pitch.continuation_end`;
+    None without a fit), ``level_s`` finds where its band falls silent
+    (:func:`pipeline.analysis.pitch.level_end`; None without the contrast to tell). The end is
+    ``level_s`` where there is one (it needs no model of the pitch), else ``followed_s``, else
+    ``heard_s``; its 1-sigma holds :func:`end_of_tone`'s, the chosen method's resolution and half
+    the distance between ``level_s`` and ``followed_s``, in quadrature.
+
+    Returns
+    -------
+    dict
+        ``s``, ``err_s`` and ``methods`` (``{heard_s, followed_s, level_s}``), s.
+    """
+    from ..analysis.pitch import CONTINUATION_FRAMES, CYCLES, LEVEL_SMOOTH_S, continuation_end, level_end
+
+    f_last = float(track.f[last])
+    heard_s, err_s = end_of_tone(track, last, window_s=CYCLES / f_last)
+    followed_s = None
+    if fit["n"] is not None:
+        followed_s = continuation_end(recording.x, recording.sr, t_last=heard_s, f_last=f_last, fit=fit, hop_s=hop_s,
+                                      fmax=fmax_hz)
+    level_s = level_end(recording.x, recording.sr, t_last=heard_s, f_last=f_last)
+    terms = [err_s]
+    if level_s is not None:
+        end_s = level_s
+        terms.append(0.5 * LEVEL_SMOOTH_S)
+        if followed_s is not None:
+            terms.append(0.5 * abs(level_s - followed_s))
+    elif followed_s is not None and followed_s > heard_s + hop_s:
+        end_s = followed_s
+        terms.append(0.5 * CONTINUATION_FRAMES * hop_s)  # its running median's half-span
+    else:
+        end_s = heard_s
+    return {"s": float(end_s), "err_s": float(np.hypot.reduce(terms)),
+            "methods": {"heard_s": heard_s, "followed_s": followed_s, "level_s": level_s}}
+
+
 def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
     """Track the whirr of the recording ``audio`` and fit its finite-time rise (no files written).
 
@@ -116,13 +157,13 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
                          f"goes from {f_start:.4g} Hz to {f_end:.4g} Hz ({searched})",
                          "pass a recording of the disk's rising whirr")
     fit = fit_rise(t, f, hz_err=f_err)
-    end_s, end_err_s = end_of_tone(track, found[1], window_s=CYCLES / f[finite][-1])
+    end = tone_end(recording, track, found[1], fit=fit, hop_s=settings["hop_s"], fmax_hz=fmax_hz)
     summary = {
         "audio": {"path": str(audio), "sample_rate": recording.file_sr, "channels": recording.channels,
                   "frames": recording.frames, "duration_s": recording.duration_s, "subtype": recording.subtype,
                   "analysis_rate_hz": recording.sr, "peak": recording.peak, "clipped_share": recording.clipped_share},
         "fit": fit,
-        "end_s": end_s, "end_err_s": end_err_s,
+        "end_s": end["s"], "end_err_s": end["err_s"], "end_methods": end["methods"],
         "track": {"start_s": float(t[0]), "frames": int(finite.sum()), "f_start_hz": f_start, "f_end_hz": f_end,
                   "f_min_hz": float(np.nanmin(f)), "f_max_hz": float(np.nanmax(f)),
                   "f_err_median_hz": float(np.nanmedian(f_err)),
