@@ -54,8 +54,10 @@ RADAU_CHECK_RTOL = 1e-10    # scipy Radau check where it is (independent method;
 FAILED_IN_A_ROW = 3
 
 
-#: Skip a method's remaining (tighter) tolerances once one of its runs took longer, s.
-SCIPY_CAP_S = 4.0
+#: Skip a method's remaining (tighter) tolerances once one of its runs took longer, s. Above the
+#: ~3 s of scipy's LSODA at 1e-8 to 1e-11 on the paper's scene (which first reach its 1e-6 error),
+#: with room for a busy machine: at 4 s one slow run had ended the sweep before them.
+SCIPY_CAP_S = 6.0
 
 #: A single peer run is stopped after this long, s (it reports ``over the wall cap`` and is
 #: scored on the samples it reached, i.e. invalid): explicit methods on a stiff knee take
