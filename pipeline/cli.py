@@ -289,19 +289,6 @@ def _line_buffered():
     sys.stderr.reconfigure(line_buffering=True)
 
 
-def _run_order(scenes):
-    """The order the workers take ``scenes`` in: the longest simulated scene of each compiled loop
-    first (with an empty kernel cache the workers compile different loops side by side, and the
-    later scenes load them), then the rest longest first (no worker is left alone with a long
-    one at the end)."""
-    from .simulation import disk_loop
-
-    longest = sorted(scenes, key=lambda scene: scene.t_end, reverse=True)
-    firsts = list({disk_loop(scene): scene for scene in reversed(longest)}.values())
-    firsts.sort(key=lambda scene: scene.t_end, reverse=True)
-    return firsts + [scene for scene in longest if all(scene is not first for first in firsts)]
-
-
 def cmd_run(args):
     names = args.scenes or scene_names(args.params)
     scenes = [load_scene(name, params=args.params) for name in names]  # validate all before running any
@@ -317,11 +304,13 @@ def cmd_run(args):
             _scene_pipeline(scene, quiet=args.quiet, force=args.force)
     else:
         # Each worker runs whole scenes; the stages' own lines are the progress (no live bars).
+        # The longest simulated scenes go first, so that no worker is left alone with one at the end.
         methods = multiprocessing.get_all_start_methods()
         context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
         with context.Pool(jobs, initializer=_line_buffered) as pool:  # leaving it terminates the workers
             options = dict(quiet=True, force=args.force)
-            for result in [pool.apply_async(_scene_pipeline, (scene,), options) for scene in _run_order(pending)]:
+            for result in [pool.apply_async(_scene_pipeline, (scene,), options)
+                           for scene in sorted(pending, key=lambda scene: scene.t_end, reverse=True)]:
                 result.get()
     _index([scene.name for scene in scenes], data="data", reports="reports", force=args.force)
 
