@@ -73,9 +73,11 @@ def test_the_known_exponent_end_and_finite_time_come_back(reference):
         assert within(n, err, N, sigmas=4.0) or abs(n - N) < 0.02
 
 
-@pytest.mark.parametrize("change", ["resampled", "stereo", "trimmed", "noisy", "float"])
+@pytest.mark.parametrize("change", ["resampled", "stereo", "trimmed", "noisy", "very noisy", "float"])
 def test_the_same_recording_changed_gives_the_same_answers(change, tmp_path, reference):
-    x, sr = whirr(snr_db=0.0 if change == "noisy" else 20.0, seed=1 if change == "noisy" else 0)
+    """At 0 dB SNR the default windows hear the whirr; at -8 dB only the longer ones do."""
+    snr_db = {"noisy": 0.0, "very noisy": -8.0}.get(change, 20.0)
+    x, sr = whirr(snr_db=snr_db, seed=1 if snr_db < 20.0 else 0)
     shift = 0.0
     if change == "resampled":
         x, sr = signal.resample_poly(x, 441, 160), 44100
@@ -86,7 +88,9 @@ def test_the_same_recording_changed_gives_the_same_answers(change, tmp_path, ref
         x = x[int(shift * sr):]
     path = write(tmp_path / f"{change}.{'flac' if change == 'stereo' else 'wav'}", x, sr,
                  subtype="FLOAT" if change == "float" else "PCM_24")
-    fit, ref = listen(path, fmin_hz=50.0)[0]["fit"], reference["fit"]
+    summary = listen(path, fmin_hz=50.0)[0]
+    fit, ref = summary["fit"], reference["fit"]
+    assert summary["settings"]["cycles"] == (32.0 if change == "very noisy" else 8.0)
     assert abs(fit["n"] - ref["n"]) <= 3 * np.hypot(fit["n_err"], ref["n_err"])
     assert abs(fit["t0"] + shift - ref["t0"]) <= 3 * np.hypot(fit["t0_err"], ref["t0_err"])
 

@@ -22,7 +22,7 @@ The whirr (:func:`whirr`) is the longest stretch of refined frames with gaps of 
 :data:`MAX_GAP_S`, lasting at least :data:`MIN_WHIRR_S`; it ends where the tone stops: the
 motion's end. In noise the fast end of the whirr falls below the refined frames' SNR before
 it stops, so :func:`continuation_end` follows the tone past its last refined frame along the
-extrapolated fit, for as long as it stands above a control path.
+coarse path, for as long as it stands above a control path.
 """
 from dataclasses import dataclass
 
@@ -35,8 +35,12 @@ from .spectral import track_adaptive
 HARMONICS, REFINED_HARMONICS = 6, 3
 #: Spacing of the coarse candidates, cents, and the largest move of the coarse path per frame.
 GRID_CENTS, MAX_JUMP_CENTS = 10.0, 60.0
-#: Periods of f0 per refinement window (the same duration for every harmonic).
-CYCLES = 8.0
+#: Periods of f0 per refinement window (the same duration for every harmonic), and the longer
+#: windows tried in turn where these find no whirr (a tone in noise: each doubling ~3 dB of SNR).
+CYCLES, LOW_SNR_CYCLES = 8.0, (16.0, 32.0)
+#: With the longer windows a frame is also a tone where two harmonics' estimates of f0 agree
+#: within this many combined sigma (in noise their bands' peaks are unrelated).
+AGREE_SIGMAS = 3.0
 #: Local SNR (power ratio) a harmonic's peak needs in a refined frame: 10 dB.
 MIN_SNR = 10.0
 #: Longest gap inside the whirr, s.
@@ -54,16 +58,15 @@ VOICED_CONTRAST, CONTRAST_FRAMES = 5.0, 5
 
 
 #: Following the tone past its last refined frame (:func:`continuation_end`): the band about the
-#: fit's extrapolated path (relative half-width), the factor of the control path (the band about
-#: 0.8 x the path holds no harmonic of it up to the fourth), the running median (frames) and the
-#: margin (dB) by which the path's SNR must stand above the control's.
+#: coarse path (relative half-width), the factor of the control path (the band about 0.8 x the
+#: path holds no harmonic of it up to the fourth), the running median (frames) and the margin
+#: (dB) by which the path's SNR must stand above the control's.
 CONTINUATION_BAND, CONTROL_FACTOR, CONTINUATION_FRAMES, CONTINUATION_DB = 0.06, 0.8, 15, 3.0
-#: How far it looks past the last frame, s, and up to which multiple of the last frame's frequency.
-CONTINUATION_LOOK_S, CONTINUATION_TOP = 1.0, 2.0
 #: The tone's level in its band (:func:`level_end`): its level over the last LEVEL_ON_S s before
 #: the last frame, the smoothing of the band's power, s, how long it must stay below half-way
-#: (in dB) to the floor after it, s, and the least contrast between level and floor, dB.
-LEVEL_ON_S, LEVEL_SMOOTH_S, LEVEL_HOLD_S, LEVEL_CONTRAST_DB = 0.5, 0.05, 0.1, 10.0
+#: (in dB) to the floor after it, s, the least contrast between level and floor, dB, and the
+#: multiple of the last frame's pitch the band reaches up to (in harmonics: the pitch goes on rising).
+LEVEL_ON_S, LEVEL_SMOOTH_S, LEVEL_HOLD_S, LEVEL_CONTRAST_DB, LEVEL_TOP = 0.5, 0.05, 0.1, 10.0, 2.0
 
 
 @dataclass(frozen=True)
@@ -82,6 +85,10 @@ class PitchTrack:
         Largest local SNR (power ratio) over the harmonics.
     amplitude : ndarray, shape (n,)
         Largest amplitude over the harmonics, in the signal's units (0 where none was found).
+    agree : ndarray of bool, shape (n,)
+        Two of the harmonics' estimates agree within :data:`AGREE_SIGMAS` combined sigma.
+    cycles : float
+        Periods of f0 per window.
     """
 
     t: np.ndarray
@@ -90,6 +97,8 @@ class PitchTrack:
     harmonics: np.ndarray
     snr: np.ndarray
     amplitude: np.ndarray
+    agree: np.ndarray
+    cycles: float
 
 
 def coarse_pitch(x, sr, *, fmin, fmax, frame_s, hop_s):
@@ -154,7 +163,7 @@ def coarse_pitch(x, sr, *, fmin, fmax, frame_s, hop_s):
     return t, grid[path], contrast
 
 
-def harmonic_track(x, sr, *, coarse_t, coarse_f0, hop_s):
+def harmonic_track(x, sr, *, coarse_t, coarse_f0, hop_s, cycles=CYCLES):
     """Refine a coarse path of the fundamental on its first harmonics (module docstring, pass 2).
 
     Parameters
@@ -165,6 +174,8 @@ def harmonic_track(x, sr, *, coarse_t, coarse_f0, hop_s):
         The coarse path (s, Hz), interpolated linearly between its frames.
     hop_s : float, keyword-only
         Spacing of the refined frames, s.
+    cycles : float, keyword-only
+        Periods of f0 per window (:data:`CYCLES`; :data:`LOW_SNR_CYCLES` in noise).
 
     Returns
     -------
@@ -175,7 +186,7 @@ def harmonic_track(x, sr, *, coarse_t, coarse_f0, hop_s):
     for k in range(1, REFINED_HARMONICS + 1):
         if k * np.min(coarse_f0) * 1.3 >= nyquist:
             break
-        track = track_adaptive(x, sr, f_guess=(coarse_t, k * coarse_f0), rel_band=0.3 / k, cycles=CYCLES * k,
+        track = track_adaptive(x, sr, f_guess=(coarse_t, k * coarse_f0), rel_band=0.3 / k, cycles=cycles * k,
                                hop_s=hop_s, min_snr=MIN_SNR)
         if t is None:
             t = track.t
@@ -191,8 +202,14 @@ def harmonic_track(x, sr, *, coarse_t, coarse_f0, hop_s):
         mean = np.where(found, np.nansum(weights * np.nan_to_num(estimates), axis=0) / total, np.nan)
         spread2 = np.where(found, np.nansum(weights * (np.nan_to_num(estimates) - mean) ** 2, axis=0) / total, np.nan)
         f_err = np.sqrt(1.0 / total + spread2)
+    agree = np.zeros(t.size, dtype=bool)
+    for i in range(len(estimates)):
+        for j in range(i + 1, len(estimates)):
+            with np.errstate(invalid="ignore"):
+                agree |= np.abs(estimates[i] - estimates[j]) <= AGREE_SIGMAS * np.hypot(errors[i], errors[j])
     return PitchTrack(t=t, f=mean, f_err=np.where(found, f_err, np.nan), harmonics=estimates,
-                      snr=np.max(np.array(snrs), axis=0), amplitude=np.max(np.array(amplitudes), axis=0))
+                      snr=np.max(np.array(snrs), axis=0), amplitude=np.max(np.array(amplitudes), axis=0),
+                      agree=agree, cycles=float(cycles))
 
 
 def whirr(track, *, max_gap_s=MAX_GAP_S):
@@ -213,7 +230,7 @@ def whirr(track, *, max_gap_s=MAX_GAP_S):
     return int(good[starts[longest]]), int(good[ends[longest]])
 
 
-def path_snr(x, sr, t, f0, *, hop_s, rel_band):
+def path_snr(x, sr, t, f0, *, hop_s, rel_band, cycles=CYCLES):
     """Local SNR (power ratio) of the strongest of the first harmonics of a given path.
 
     Parameters
@@ -222,76 +239,75 @@ def path_snr(x, sr, t, f0, *, hop_s, rel_band):
         Signal sampled at ``sr`` Hz.
     t, f0 : ndarray, shape (m,)
         The path: times (s, spaced by ``hop_s``) and its fundamental (Hz).
-    hop_s, rel_band : float, keyword-only
-        Spacing of the frames, s, and the band searched about ``k f0`` (relative half-width).
+    hop_s, rel_band, cycles : float, keyword-only
+        Spacing of the frames, s, the band searched about ``k f0`` (relative half-width), and the
+        periods of f0 per window.
 
     Returns
     -------
     ndarray, shape (m,)
-        Largest SNR over the harmonics (``track_adaptive``'s, windows of :data:`CYCLES` periods of
-        f0); 0 where no harmonic's band holds a peak, NaN where no window fits in the signal.
+        Largest SNR over the harmonics (``track_adaptive``'s); 0 where no harmonic's band holds a
+        peak, NaN where no window fits in the signal.
     """
     snr = []
     for k in range(1, REFINED_HARMONICS + 1):
         if k * np.max(f0) * (1.0 + rel_band) >= sr / 2.0:
             break
-        track = track_adaptive(x, sr, f_guess=(t, k * f0), rel_band=rel_band, cycles=CYCLES * k, hop_s=hop_s,
+        track = track_adaptive(x, sr, f_guess=(t, k * f0), rel_band=rel_band, cycles=cycles * k, hop_s=hop_s,
                                min_snr=0.0)
         snr.append(np.interp(t, track.t, np.nan_to_num(track.snr, nan=0.0), left=np.nan, right=np.nan))
     with np.errstate(all="ignore"):
         return np.nanmax(np.array(snr), axis=0) if snr else np.full(t.shape, np.nan)
 
 
-def continuation_end(x, sr, *, t_last, f_last, fit, hop_s, fmax):
-    """Where the tone stops, followed past its last refined frame along the fit's extrapolation.
+def continuation_end(x, sr, *, t_last, path, hop_s, cycles=CYCLES):
+    """Where the tone stops, followed past its last refined frame along the coarse path.
 
-    From ``t_last`` on, the path f = A (t0 - t)^-n of ``fit`` (up to :data:`CONTINUATION_TOP`
-    x ``f_last``, ``fmax`` and :data:`CONTINUATION_LOOK_S`) is compared with a control path
-    :data:`CONTROL_FACTOR` x below it in the same frames (the same noise, clatter and room): the
-    tone goes on while the running median over :data:`CONTINUATION_FRAMES` frames of their SNRs'
-    ratio (:func:`path_snr`) stays :data:`CONTINUATION_DB` above 0 dB. A tone below the refined
-    frames' SNR is so still heard (a whirr at 0 dB SNR, its last refined frame 0.2 s before its
-    stop, is followed to within 0.03 s of it); a stop is not passed, nor is a room's ringing at
-    the last pitch, which the rising path leaves within a few frames.
+    From ``t_last`` on, the coarse path (:func:`coarse_pitch`, which stays on a tone far below the
+    refined frames' SNR) is compared with a control path :data:`CONTROL_FACTOR` x below it in the
+    same frames (the same noise, clatter and room): the tone goes on while the running median over
+    :data:`CONTINUATION_FRAMES` frames of their SNRs' ratio (:func:`path_snr`) stays
+    :data:`CONTINUATION_DB` above 0 dB; past the stop the path wanders in the noise. A tone below
+    the refined frames' SNR is so still heard (a whirr at 0 dB SNR, its last refined frame 0.2 s
+    before its stop, is followed to within 0.03 s of it), and no model of the pitch is assumed.
 
     Parameters
     ----------
     x : ndarray, shape (n,)
         Signal sampled at ``sr`` Hz.
-    t_last, f_last : float, keyword-only
-        The last refined frame: its time (s) and fundamental (Hz).
-    fit : dict
-        ``A``, ``n``, ``t0`` of :func:`pipeline.analysis.rise.fit_rise` on the whirr's frames.
-    hop_s, fmax : float, keyword-only
-        Spacing of the frames, s, and the top of the search band, Hz.
+    t_last : float, keyword-only
+        The last refined frame's time, s.
+    path : tuple of ndarray, keyword-only
+        The coarse path ``(t, f0)``: s, Hz.
+    hop_s, cycles : float, keyword-only
+        Spacing of the frames, s, and the periods of f0 per window.
 
     Returns
     -------
-    float
-        The last frame at which the tone stands above the control, s; ``t_last`` when none after it does.
+    float or None
+        The last frame at which the tone stands above the control, s (``t_last`` when none after
+        it does); None where the path does not hold the tone at ``t_last`` (nothing to follow).
     """
-    t = np.arange(t_last, min(t_last + CONTINUATION_LOOK_S, x.size / sr), hop_s)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        f0 = fit["A"] * (fit["t0"] - t) ** -fit["n"]
-    reach = np.isfinite(f0) & (f0 > 0) & (f0 <= min(fmax, CONTINUATION_TOP * f_last))
-    stop = int(np.argmin(reach)) if not reach.all() else t.size  # the path's reach, from t_last on
-    if stop < 2:
-        return float(t_last)
-    t, f0 = t[:stop], f0[:stop]
-    on = path_snr(x, sr, t, f0, hop_s=hop_s, rel_band=CONTINUATION_BAND)
-    off = path_snr(x, sr, t, CONTROL_FACTOR * f0, hop_s=hop_s, rel_band=CONTINUATION_BAND)
+    path_t, path_f0 = path
+    t = np.arange(t_last, min(path_t[-1], x.size / sr), hop_s)
+    if t.size < 2:
+        return None
+    f0 = np.interp(t, path_t, path_f0)
+    on = path_snr(x, sr, t, f0, hop_s=hop_s, rel_band=CONTINUATION_BAND, cycles=cycles)
+    off = path_snr(x, sr, t, CONTROL_FACTOR * f0, hop_s=hop_s, rel_band=CONTINUATION_BAND, cycles=cycles)
     floor = 1e-3  # a band without a peak: 30 dB below a unit SNR
     ratio_db = 10.0 * np.log10(np.maximum(np.nan_to_num(on), floor) / np.maximum(np.nan_to_num(off), floor))
     heard = ndimage.median_filter(ratio_db, CONTINUATION_FRAMES, mode="nearest") > CONTINUATION_DB
+    if not heard[0]:  # the path misses the tone where it was last heard: it cannot tell
+        return None
     gone = np.flatnonzero(~heard)
-    last = (gone[0] - 1) if gone.size else t.size - 1
-    return float(t[last]) if last >= 0 else float(t_last)
+    return float(t[gone[0] - 1]) if gone.size else float(t[-1])
 
 
 def level_end(x, sr, *, t_last, f_last):
     """Where the tone's band falls silent after its last refined frame, or None.
 
-    The band from 0.7 ``f_last`` to :data:`CONTINUATION_TOP` x the :data:`REFINED_HARMONICS`-th
+    The band from 0.7 ``f_last`` to :data:`LEVEL_TOP` x the :data:`REFINED_HARMONICS`-th
     harmonic of ``f_last`` (band-passed, its power smoothed over :data:`LEVEL_SMOOTH_S`) holds the
     tone at its level over the :data:`LEVEL_ON_S` s before ``t_last``; after it, the floor is the
     band's 10th percentile. The tone ends at the first moment past ``t_last`` from which the band
@@ -313,7 +329,7 @@ def level_end(x, sr, *, t_last, f_last):
         The time the band falls silent, s (>= ``t_last``).
     """
     start = max(0, int((t_last - LEVEL_ON_S - 4.0 * LEVEL_SMOOTH_S) * sr))
-    lo, hi = 0.7 * f_last, min(0.45 * sr, 1.1 * CONTINUATION_TOP * REFINED_HARMONICS * f_last)
+    lo, hi = 0.7 * f_last, min(0.45 * sr, 1.1 * LEVEL_TOP * REFINED_HARMONICS * f_last)
     if not lo < hi or x.size - start < 8 * int(LEVEL_SMOOTH_S * sr):
         return None
     band = signal.sosfiltfilt(signal.butter(4, [lo, hi], btype="band", fs=sr, output="sos"), x[start:])

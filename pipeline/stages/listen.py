@@ -65,31 +65,38 @@ def end_of_tone(track, last, *, window_s):
     return float(track.t[last]), float(np.hypot(0.5 * window_s, track.t[last] - track.t[full]))
 
 
-def tone_end(recording, track, last, *, fit, hop_s, fmax_hz):
+def _rises(track, found):
+    """Whether the stretch ``found`` (first, last frame) of ``track`` rises: its last frames at
+    least :data:`MIN_RISE` x its first (:func:`_ends`)."""
+    f = track.f[found[0]:found[1] + 1]
+    f_start, f_end = _ends(f[np.isfinite(f)])
+    return f_end > MIN_RISE * f_start
+
+
+def tone_end(recording, track, last, *, path, hop_s):
     """When the whirr stops, by three methods, and the estimate with the uncertainty their spread gives.
 
     ``heard_s`` is the whirr's last refined frame (:func:`end_of_tone`); in noise the fast end
     falls below the frames' SNR before the tone stops, so it is a lower bound. ``followed_s``
-    follows the tone on along the fit's extrapolation (:func:`pipeline.analysis.pitch.continuation_end`;
-    None without a fit), ``level_s`` finds where its band falls silent
-    (:func:`pipeline.analysis.pitch.level_end`; None without the contrast to tell). The end is
-    ``level_s`` where there is one (it needs no model of the pitch), else ``followed_s``, else
-    ``heard_s``; its 1-sigma holds :func:`end_of_tone`'s, the chosen method's resolution and half
-    the distance between ``level_s`` and ``followed_s``, in quadrature.
+    follows the tone on along the coarse ``path`` (:func:`pipeline.analysis.pitch.continuation_end`;
+    None where the path misses the tone), ``level_s`` finds where its band falls silent
+    (:func:`pipeline.analysis.pitch.level_end`; None without the contrast to tell). The end is ``level_s`` where there is one (it needs no
+    model of the pitch), else ``followed_s``; its 1-sigma holds :func:`end_of_tone`'s, the chosen
+    method's resolution and half the distance between ``level_s`` and ``followed_s``, in
+    quadrature. Where neither sees the stop, the tone fades into the noise somewhere between
+    ``heard_s`` and the end of the file: the end is the middle of that stretch, its 1-sigma half of it.
 
     Returns
     -------
     dict
         ``s``, ``err_s`` and ``methods`` (``{heard_s, followed_s, level_s}``), s.
     """
-    from ..analysis.pitch import CONTINUATION_FRAMES, CYCLES, LEVEL_SMOOTH_S, continuation_end, level_end
+    from ..analysis.pitch import CONTINUATION_FRAMES, LEVEL_SMOOTH_S, continuation_end, level_end
 
     f_last = float(track.f[last])
-    heard_s, err_s = end_of_tone(track, last, window_s=CYCLES / f_last)
-    followed_s = None
-    if fit["n"] is not None:
-        followed_s = continuation_end(recording.x, recording.sr, t_last=heard_s, f_last=f_last, fit=fit, hop_s=hop_s,
-                                      fmax=fmax_hz)
+    heard_s, err_s = end_of_tone(track, last, window_s=track.cycles / f_last)
+    followed_s = continuation_end(recording.x, recording.sr, t_last=heard_s, path=path, hop_s=hop_s,
+                                  cycles=track.cycles)
     level_s = level_end(recording.x, recording.sr, t_last=heard_s, f_last=f_last)
     terms = [err_s]
     if level_s is not None:
@@ -97,11 +104,13 @@ def tone_end(recording, track, last, *, fit, hop_s, fmax_hz):
         terms.append(0.5 * LEVEL_SMOOTH_S)
         if followed_s is not None:
             terms.append(0.5 * abs(level_s - followed_s))
-    elif followed_s is not None and followed_s > heard_s + hop_s:
+    elif followed_s is not None:
         end_s = followed_s
         terms.append(0.5 * CONTINUATION_FRAMES * hop_s)  # its running median's half-span
-    else:
-        end_s = heard_s
+    else:  # nothing sees the stop: the tone fades into the noise somewhere between heard_s and the file's end
+        latest = recording.x.size / recording.sr
+        end_s = 0.5 * (heard_s + latest)
+        terms.append(0.5 * (latest - heard_s))
     return {"s": float(end_s), "err_s": float(np.hypot.reduce(terms)),
             "methods": {"heard_s": heard_s, "followed_s": followed_s, "level_s": level_s}}
 
@@ -126,8 +135,8 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
         rising tone in the search band.
     """
     from ..analysis.pitch import (
-        CYCLES, GRID_CENTS, HARMONICS, MIN_SNR, MIN_WHIRR_S, REFINED_HARMONICS, VOICED_CONTRAST, coarse_pitch,
-        harmonic_track, whirr,
+        AGREE_SIGMAS, CYCLES, GRID_CENTS, HARMONICS, LOW_SNR_CYCLES, MIN_SNR, MIN_WHIRR_S, REFINED_HARMONICS,
+        VOICED_CONTRAST, coarse_pitch, harmonic_track, whirr,
     )
     from ..analysis.rise import fit_rise
     from ..audio.recording import read_recording
@@ -138,26 +147,42 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
     frame_s = float(np.clip(COARSE_PERIODS / fmin_hz, 0.05, 0.4))
     coarse_t, coarse_f0, contrast = coarse_pitch(recording.x, recording.sr, fmin=fmin_hz, fmax=fmax_hz,
                                                  frame_s=frame_s, hop_s=max(2.0 * hop_s, 0.02))
-    track = harmonic_track(recording.x, recording.sr, coarse_t=coarse_t, coarse_f0=coarse_f0, hop_s=hop_s)
-    tone = np.interp(track.t, coarse_t, contrast) >= VOICED_CONTRAST
-    track = dataclasses.replace(track, f=np.where(tone, track.f, np.nan), f_err=np.where(tone, track.f_err, np.nan))
-    found = whirr(track)
     searched = (f"searched {fmin_hz:g}-{fmax_hz:g} Hz for a harmonic comb of {HARMONICS} standing "
                 f"{VOICED_CONTRAST:g} robust sigma above the noise, refined on {REFINED_HARMONICS} harmonics at "
-                f"SNR >= {10 * math.log10(MIN_SNR):g} dB, for at least {MIN_WHIRR_S:g} s")
-    if found is None:
-        raise SceneError("AUDIO", f"{audio}: no rising tone found ({searched})",
-                         "check that the disk is heard, or set --fmin/--fmax around its pitch")
+                f"SNR >= {10 * math.log10(MIN_SNR):g} dB over {CYCLES:g} periods (then over "
+                f"{' and '.join(f'{c:g}' for c in LOW_SNR_CYCLES)}, or two harmonics agreeing within "
+                f"{AGREE_SIGMAS:g} sigma), for at least {MIN_WHIRR_S:g} s")
+    # The default windows, and where they hear no rising whirr (a tone in noise) the longer ones,
+    # with which a frame is also a tone where two harmonics agree.
+    heard = None  # the first whirr heard, rising or not: (track, stretch)
+    for cycles in (CYCLES, *LOW_SNR_CYCLES):
+        track = harmonic_track(recording.x, recording.sr, coarse_t=coarse_t, coarse_f0=coarse_f0, hop_s=hop_s,
+                               cycles=cycles)
+        tone = np.interp(track.t, coarse_t, contrast) >= VOICED_CONTRAST
+        if cycles != CYCLES:
+            tone |= track.agree
+        track = dataclasses.replace(track, f=np.where(tone, track.f, np.nan), f_err=np.where(tone, track.f_err, np.nan))
+        found = whirr(track)
+        if found is not None:
+            heard = heard or (track, found)
+            if _rises(track, found):
+                break
+    else:
+        if heard is None:
+            raise SceneError("AUDIO", f"{audio}: no rising tone found ({searched})",
+                             "check that the disk is heard, or set --fmin/--fmax around its pitch")
+        track, found = heard
+        t, f = track.t[found[0]:found[1] + 1], track.f[found[0]:found[1] + 1]
+        f_start, f_end = _ends(f[np.isfinite(f)])
+        raise SceneError("AUDIO", f"{audio}: no rising tone found: the tone from {t[0]:.3g} s to {t[-1]:.3g} s "
+                         f"goes from {f_start:.4g} Hz to {f_end:.4g} Hz ({searched})",
+                         "pass a recording of the disk's rising whirr")
     span = slice(found[0], found[1] + 1)
     t, f, f_err = track.t[span], track.f[span], track.f_err[span]
     finite = np.isfinite(f)
     f_start, f_end = _ends(f[finite])
-    if not f_end > MIN_RISE * f_start:
-        raise SceneError("AUDIO", f"{audio}: no rising tone found: the tone from {t[0]:.3g} s to {t[-1]:.3g} s "
-                         f"goes from {f_start:.4g} Hz to {f_end:.4g} Hz ({searched})",
-                         "pass a recording of the disk's rising whirr")
     fit = fit_rise(t, f, hz_err=f_err)
-    end = tone_end(recording, track, found[1], fit=fit, hop_s=settings["hop_s"], fmax_hz=fmax_hz)
+    end = tone_end(recording, track, found[1], path=(coarse_t, coarse_f0), hop_s=settings["hop_s"])
     summary = {
         "audio": {"path": str(audio), "sample_rate": recording.file_sr, "channels": recording.channels,
                   "frames": recording.frames, "duration_s": recording.duration_s, "subtype": recording.subtype,
@@ -169,7 +194,9 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
                   "f_err_median_hz": float(np.nanmedian(f_err)),
                   "rel_err_median": float(np.nanmedian(f_err / f))},
         "settings": {**settings, "coarse_frame_s": frame_s, "grid_cents": GRID_CENTS, "harmonics": HARMONICS,
-                     "refined_harmonics": REFINED_HARMONICS, "cycles": CYCLES, "min_snr_db": 10 * math.log10(MIN_SNR),
+                     "refined_harmonics": REFINED_HARMONICS, "cycles": track.cycles,
+                     "voicing": "comb contrast" if track.cycles == CYCLES else
+                     f"comb contrast, or two harmonics agreeing within {AGREE_SIGMAS:g} sigma", "min_snr_db": 10 * math.log10(MIN_SNR),
                      "voiced_contrast": VOICED_CONTRAST},
         "skipped": {} if fit["n"] is not None else {"fit": "the whirr's track does not fit f = A (t0 - t)^-n"},
         "version": package_version(),

@@ -41,7 +41,6 @@ from scipy.optimize import least_squares
 
 from .. import physics
 from ..analysis.frequencies import rigid_nutation_ratio, window_mean
-from ..analysis.pitch import CYCLES
 from ..io import atomic_path, folder_lock, read_json, read_npz, write_json, write_npz, write_png
 from ..physics import linearize
 from ..schema.errors import SceneError
@@ -222,9 +221,9 @@ def fit_scene(listen_dir, scene, free, *, observable="precession", factor=1.0, p
         raise SceneError(str(listen_dir), f"its track has {t.size} usable frames", "listen to a longer whirr")
     base = scene.to_dict()
     keys = [key for key in dict.fromkeys(free) if key != OFFSET]
-    # Both tracks as seen through the same windows: listen's 8 periods of f, or MOTION_PERIODS of
-    # the motion's own frequency where the recording is transposed, whichever is longer.
-    window = np.maximum(CYCLES, MOTION_PERIODS * factor) / f
+    # Both tracks as seen through the same windows: listen's periods of f (8, or more in noise), or
+    # MOTION_PERIODS of the motion's own frequency where the recording is transposed, whichever is longer.
+    window = np.maximum(listened["settings"]["cycles"], MOTION_PERIODS * factor) / f
     f = np.array([f[np.abs(t - ti) <= 0.5 * wi].mean() for ti, wi in zip(t, window)])
     fit_offset = OFFSET in free
     start = []
