@@ -65,12 +65,10 @@ def end_of_tone(track, last, *, window_s):
     return float(track.t[last]), float(np.hypot(0.5 * window_s, track.t[last] - track.t[full]))
 
 
-def _rises(track, found):
-    """Whether the stretch ``found`` (first, last frame) of ``track`` rises: its last frames at
-    least :data:`MIN_RISE` x its first (:func:`_ends`)."""
+def _stretch_ends(track, found):
+    """:func:`_ends` of the stretch ``found`` (first, last frame) of ``track``: Hz."""
     f = track.f[found[0]:found[1] + 1]
-    f_start, f_end = _ends(f[np.isfinite(f)])
-    return f_end > MIN_RISE * f_start
+    return _ends(f[np.isfinite(f)])
 
 
 def tone_end(recording, track, last, *, path, hop_s):
@@ -80,11 +78,12 @@ def tone_end(recording, track, last, *, path, hop_s):
     falls below the frames' SNR before the tone stops, so it is a lower bound. ``followed_s``
     follows the tone on along the coarse ``path`` (:func:`pipeline.analysis.pitch.continuation_end`;
     None where the path misses the tone), ``level_s`` finds where its band falls silent
-    (:func:`pipeline.analysis.pitch.level_end`; None without the contrast to tell). The end is ``level_s`` where there is one (it needs no
-    model of the pitch), else ``followed_s``; its 1-sigma holds :func:`end_of_tone`'s, the chosen
-    method's resolution and half the distance between ``level_s`` and ``followed_s``, in
-    quadrature. Where neither sees the stop, the tone fades into the noise somewhere between
-    ``heard_s`` and the end of the file: the end is the middle of that stretch, its 1-sigma half of it.
+    (:func:`pipeline.analysis.pitch.level_end`; None without the contrast to tell). The end is
+    ``level_s`` where there is one (it needs no model of the pitch), else ``followed_s``; its
+    1-sigma holds :func:`end_of_tone`'s, the chosen method's resolution and half the distance
+    between ``level_s`` and ``followed_s``, in quadrature. Where neither sees the stop, the tone
+    fades into the noise somewhere between ``heard_s`` and the end of the file: the end is the
+    middle of that stretch, its 1-sigma half of it.
 
     Returns
     -------
@@ -165,22 +164,20 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
         found = whirr(track)
         if found is not None:
             heard = heard or (track, found)
-            if _rises(track, found):
+            f_start, f_end = _stretch_ends(track, found)
+            if f_end > MIN_RISE * f_start:
                 break
     else:
         if heard is None:
             raise SceneError("AUDIO", f"{audio}: no rising tone found ({searched})",
                              "check that the disk is heard, or set --fmin/--fmax around its pitch")
-        track, found = heard
-        t, f = track.t[found[0]:found[1] + 1], track.f[found[0]:found[1] + 1]
-        f_start, f_end = _ends(f[np.isfinite(f)])
-        raise SceneError("AUDIO", f"{audio}: no rising tone found: the tone from {t[0]:.3g} s to {t[-1]:.3g} s "
-                         f"goes from {f_start:.4g} Hz to {f_end:.4g} Hz ({searched})",
+        (track, (first, last)), (f_start, f_end) = heard, _stretch_ends(*heard)
+        raise SceneError("AUDIO", f"{audio}: no rising tone found: the tone from {track.t[first]:.3g} s to "
+                         f"{track.t[last]:.3g} s goes from {f_start:.4g} Hz to {f_end:.4g} Hz ({searched})",
                          "pass a recording of the disk's rising whirr")
     span = slice(found[0], found[1] + 1)
     t, f, f_err = track.t[span], track.f[span], track.f_err[span]
-    finite = np.isfinite(f)
-    f_start, f_end = _ends(f[finite])
+    finite = np.isfinite(f)  # f_start, f_end: the accepted stretch's, from the loop
     fit = fit_rise(t, f, hz_err=f_err)
     end = tone_end(recording, track, found[1], path=(coarse_t, coarse_f0), hop_s=settings["hop_s"])
     summary = {
@@ -196,8 +193,8 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
         "settings": {**settings, "coarse_frame_s": frame_s, "grid_cents": GRID_CENTS, "harmonics": HARMONICS,
                      "refined_harmonics": REFINED_HARMONICS, "cycles": track.cycles,
                      "voicing": "comb contrast" if track.cycles == CYCLES else
-                     f"comb contrast, or two harmonics agreeing within {AGREE_SIGMAS:g} sigma", "min_snr_db": 10 * math.log10(MIN_SNR),
-                     "voiced_contrast": VOICED_CONTRAST},
+                     f"comb contrast, or two harmonics agreeing within {AGREE_SIGMAS:g} sigma",
+                     "min_snr_db": 10 * math.log10(MIN_SNR), "voiced_contrast": VOICED_CONTRAST},
         "skipped": {} if fit["n"] is not None else {"fit": "the whirr's track does not fit f = A (t0 - t)^-n"},
         "version": package_version(),
     }
