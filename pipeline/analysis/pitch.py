@@ -62,6 +62,9 @@ VOICED_CONTRAST, CONTRAST_FRAMES = 5.0, 5
 #: path holds no harmonic of it up to the fourth), the running median (frames) and the margin
 #: (dB) by which the path's SNR must stand above the control's.
 CONTINUATION_BAND, CONTROL_FACTOR, CONTINUATION_FRAMES, CONTINUATION_DB = 0.06, 0.8, 15, 3.0
+#: How far past the last refined frame the tone is followed, s (a tone still heard there, or at
+#: the end of the file, has no end this can tell).
+CONTINUATION_LOOK_S = 5.0
 #: The tone's level in its band (:func:`level_end`): its level over the last LEVEL_ON_S s before
 #: the last frame, the smoothing of the band's power, s, how long it must stay below half-way
 #: (in dB) to the floor after it, s, the least contrast between level and floor, dB, and the
@@ -269,7 +272,7 @@ def continuation_end(x, sr, *, t_last, path, hop_s, cycles=CYCLES):
     :data:`CONTINUATION_FRAMES` frames of their SNRs' ratio (:func:`path_snr`) stays
     :data:`CONTINUATION_DB` above 0 dB; past the stop the path wanders in the noise. A tone below
     the refined frames' SNR is so still heard (a whirr at 0 dB SNR, its last refined frame 0.2 s
-    before its stop, is followed to within 0.03 s of it), and no model of the pitch is assumed.
+    before its stop, is followed to within 0.06 s of it), and no model of the pitch is assumed.
 
     Parameters
     ----------
@@ -286,10 +289,11 @@ def continuation_end(x, sr, *, t_last, path, hop_s, cycles=CYCLES):
     -------
     float or None
         The last frame at which the tone stands above the control, s (``t_last`` when none after
-        it does); None where the path does not hold the tone at ``t_last`` (nothing to follow).
+        it does); None where the path does not hold the tone at ``t_last`` (nothing to follow) or
+        still holds it :data:`CONTINUATION_LOOK_S` later or at the end of the path.
     """
     path_t, path_f0 = path
-    t = np.arange(t_last, min(path_t[-1], x.size / sr), hop_s)
+    t = np.arange(t_last, min(t_last + CONTINUATION_LOOK_S, path_t[-1], x.size / sr), hop_s)
     if t.size < 2:
         return None
     f0 = np.interp(t, path_t, path_f0)
@@ -301,7 +305,7 @@ def continuation_end(x, sr, *, t_last, path, hop_s, cycles=CYCLES):
     if not heard[0]:  # the path misses the tone where it was last heard: it cannot tell
         return None
     gone = np.flatnonzero(~heard)
-    return float(t[gone[0] - 1]) if gone.size else float(t[-1])
+    return float(t[gone[0] - 1]) if gone.size else None
 
 
 def level_end(x, sr, *, t_last, f_last):
