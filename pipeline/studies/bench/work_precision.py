@@ -26,6 +26,7 @@ def bench_scene(scene, *, tolerances, repeats, quick, methods=METHODS, progress=
             methods[method] = {"kind": kind, "rows": [], "skipped": [], "unavailable": unavailable}
             continue
         points, skipped, ended, failed = [], [], None, 0
+        run_cap = STIFF_EXPLICIT_RUN_CAP_S if stiff and method in EXPLICIT_SCIPY_METHODS else SCIPY_RUN_CAP_S
         for rtol in tolerances[method]:
             if ended is not None:  # the sweep's tighter tolerances cannot tell more
                 skipped.append({"tolerance": rtol, "reason": ended})
@@ -33,7 +34,6 @@ def bench_scene(scene, *, tolerances, repeats, quick, methods=METHODS, progress=
             if method in PROJECT_METHODS:
                 pt = first_run_ours(scene, rtol, method=PROJECT_METHODS[method])
             else:
-                run_cap = STIFF_EXPLICIT_RUN_CAP_S if stiff and method in EXPLICIT_SCIPY_METHODS else SCIPY_RUN_CAP_S
                 pt = first_run_peer(scene, method, rtol, wall_cap=run_cap)
             row = score(pt.row, pt.signals, ref)
             pt.signals = None  # scored: the timing rounds need only the row
