@@ -14,11 +14,12 @@ from .integrate import driver, rk
 from .integrate.steppers import CompiledStepper
 from .model_choice import choose_model, frequencies_at_stop, with_model
 from .physics import parameters as P
-from .physics import switching
+from .physics import plate, switching
 from .physics.dynamics import contact_switch, friction_switch, holding_ratio
 from .physics.friction import EXACT
 from .physics.kinematics import rotation_matrix
 from .schema.errors import SceneError
+from .physics.modes import member_names, plate_members
 from .schema.signals import signals_of
 
 #: What the generic loop is bound to for the disk (:func:`pipeline.integrate.rk.compile_loop`).
@@ -31,9 +32,18 @@ integrate_sliding_disk = rk.compile_loop("sliding_disk", **{**DISK_BINDINGS,
                                                             "jacobian_columns": physics.SLIDING_JACOBIAN_COLUMNS})
 
 
+#: The plate model's loop (:mod:`pipeline.physics.plate`): its length depends on the members, so every
+#: column of the Jacobian is differenced.
+integrate_plate = rk.compile_loop("plate_disk", rhs=plate.plate_rhs, events=plate.plate_events,
+                                  n_events=len(plate.PLATE_EVENT_NAMES), difference_limit=physics.difference_limit,
+                                  switch_zone=physics.knee_zone)
+
+
 def disk_loop(scene):
-    """The compiled loop that integrates ``scene``'s state: :data:`integrate_disk`, or under Coulomb
-    contact :data:`integrate_sliding_disk`."""
+    """The compiled loop that integrates ``scene``'s state: :data:`integrate_disk`, under Coulomb
+    contact :data:`integrate_sliding_disk`, for the plate model :data:`integrate_plate`."""
+    if scene.model == "plate":
+        return integrate_plate
     return integrate_sliding_disk if scene.contact.law == "coulomb" else integrate_disk
 
 
@@ -61,13 +71,17 @@ DISK = driver.System(rhs=physics.rhs, events=physics.events, event_names=physics
                      segment_kinds=("stick", "slip", "flip", "contact_slide", "contact_stick", "contact_pass",
                                     "contact_rearm"),
                      start=switching.start, switch=switching.switch, watched_events=watched_events)
+#: The plate model as the driver sees it: three stops, no segments (the smooth sign law, rolling contact).
+PLATE = driver.System(rhs=plate.plate_rhs, events=plate.plate_events, event_names=plate.PLATE_EVENT_NAMES,
+                      n_stop_events=len(plate.PLATE_EVENT_NAMES), segment_kinds=(), start=switching.start,
+                      switch=switching.switch, watched_events=lambda p: watched_events(p)[:1])
 
 
 def stored_signals(scene):
     """The signal names ``trajectory.npz`` holds for ``scene``: those ``solver.store`` names and
     ``t``, or (``store: null``) every signal of its contact law
     (:func:`pipeline.schema.signals.signals_of`), in that order."""
-    every = signals_of(scene.contact.law)
+    every = signals_of(scene.contact.law, scene.plate.modes if scene.model == "plate" else None)
     if scene.solver.store is None:
         return every
     return tuple(name for name in every if name == "t" or name in scene.solver.store)
@@ -130,7 +144,7 @@ def initial_state(scene):
             y = physics.pseudosteady(b=ini.b, P=ini.P, radius=radius, g=scene.g, **angles)
         else:
             y = physics.axis_spin(omega=ini.omega, P=ini.P, radius=radius, **angles)
-    if scene.model != "flexible":  # w1 is no state of the rigid disk
+    if scene.model not in ("flexible", "plate"):  # w1 is no state of the rigid disk
         y[P.W1] = y[P.W1DOT] = 0.0
     if scene.contact.law == "coulomb":  # the slip joins the state: given, or a state's velocity beyond rolling
         if ini.kind == "state":
@@ -139,16 +153,19 @@ def initial_state(scene):
         else:
             slip = ini.slip
         y = np.concatenate([y, slip])
+    if scene.model == "plate":  # the members after the first, at rest undeflected
+        y = np.concatenate([y, np.zeros(2 * (len(member_names(scene.plate.modes)) - 1))])
     return y
 
 
-def default_sample_rate(disk):
+def default_sample_rate(disk, members=()):
     """20 samples per period of the rolling bending mode, rounded up to 1, 2 or 5 x 10^k Hz.
 
     The mode's stiff-limit frequency :func:`pipeline.physics.rolling_bending_hz` (84.3 Hz on
-    the paper's disk: 2000 Hz).
+    the paper's disk: 2000 Hz), or the highest of the plate model's ``members``' own
+    frequencies (:attr:`pipeline.physics.modes.Member.frequency_hz`) if higher.
     """
-    return _round_up_125(20.0 * physics.rolling_bending_hz(disk))
+    return _round_up_125(20.0 * max([physics.rolling_bending_hz(disk)] + [m.frequency_hz for m in members]))
 
 
 def _round_up_125(target):
@@ -193,8 +210,14 @@ def absolute_tolerance(scene, y0, rtol):
     atol = rtol * scales
     if scene.friction.sign == "smooth" and scene.dissipation.d[0] > 0.0:
         atol[P.THETADOT] = min(atol[P.THETADOT], KNEE_RESOLUTION * scene.friction.width)
-    if y0.size > P.N_STATE:  # the slip: the friction force moves by mu Fz over a slip width
+    if scene.contact.law == "coulomb":  # the slip: the friction force moves by mu Fz over a slip width
         atol = np.append(atol, [min(rtol * rate * disk.R, KNEE_RESOLUTION * scene.contact.width)] * 2)
+    if scene.model == "plate":  # each member's static deflection under the weight, and that at its own frequency
+        for k, member in enumerate(plate_members(disk, scene.plate.modes, scene.plate.shape)):
+            sag = (abs(member.rim) * disk.mass + abs(member.first_moment)) * scene.g / member.stiffness
+            slots = [P.W1, P.W1DOT] if k == 0 else slice(P.N_STATE + 2 * k - 2, P.N_STATE + 2 * k)
+            atol = atol if k == 0 else np.append(atol, [0.0, 0.0])
+            atol[slots] = rtol * sag * np.array([1.0, 2.0 * math.pi * member.frequency_hz])
     return atol
 
 
@@ -208,6 +231,8 @@ def sample_rate(scene):
     """
     if scene.solver.fs:
         return float(scene.solver.fs)
+    if scene.model == "plate":
+        return default_sample_rate(scene.disk, plate_members(scene.disk, scene.plate.modes, scene.plate.shape))
     if choose_model(scene)["used"] != "flexible":
         wobble, _ = frequencies_at_stop(scene)
         if math.isfinite(wobble):
@@ -267,7 +292,8 @@ def disk_problem(scene, *, fs=None):
     if p[P.CONTACT] == P.COULOMB and p[P.EXACT_STICK] == 0.0 and y[P.SLIP_X] == y[P.SLIP_Y] == 0.0:
         y[P.SLIP_X], y[P.SLIP_Y] = physics.sticking_slip(y, p)  # a start at rest on the floor, smooth stick
     atol = absolute_tolerance(scene, y, scene.solver.rtol)
-    return driver.Problem(system=DISK, y0=physics.to_integration(y, p), p=p, t_end=float(scene.t_end),
+    system = PLATE if scene.model == "plate" else DISK
+    return driver.Problem(system=system, y0=physics.to_integration(y, p), p=p, t_end=float(scene.t_end),
                           fs=fs, n_samples=sample_count(scene.t_end, fs),
                           rtol=float(scene.solver.rtol), atol=atol)
 
@@ -331,20 +357,25 @@ def sample_signals(Y, p, fs, *, pieces=None):
     and the reaction force with them). Default: every sample with ``p``.
     """
     pieces = pieces or [(0, p)]
+    plate_model = p[P.MODEL] == P.PLATE
+    observe = plate.plate_observe if plate_model else physics.observe
     obs = np.empty((Y.shape[0], 8))
     for (k0, p_k), (k1, _) in zip(pieces, pieces[1:] + [(Y.shape[0], None)]):
         if k1 > k0:
-            obs[k0:k1] = physics.observe(Y[k0:k1], p_k)
+            obs[k0:k1] = observe(Y[k0:k1], p_k)
     s = {"t": np.arange(Y.shape[0]) / fs}
     for name, col in (("x1", P.X1), ("y1", P.Y1), ("phi", P.PHI), ("theta", P.THETA), ("psi", P.PSI),
                       ("w1", P.W1), ("phidot", P.PHIDOT), ("thetadot", P.THETADOT), ("psidot", P.PSIDOT),
                       ("w1dot", P.W1DOT), ("dissipated", P.DISSIPATED), ("slip_x", P.SLIP_X),
                       ("slip_y", P.SLIP_Y)):
-        s[name] = Y[:, col].copy() if col < Y.shape[1] else np.zeros(Y.shape[0])  # no slip: the rolling state
-    s["z1"] = p[P.RADIUS] * np.sin(s["theta"])
+        s[name] = Y[:, col].copy() if col < Y.shape[1] and not (plate_model and col >= P.N_STATE) else np.zeros(Y.shape[0])  # no slip: the rolling state
+    s["z1"] = obs[:, 7].copy() if plate_model else p[P.RADIUS] * np.sin(s["theta"])
     s["Fx"], s["Fy"], s["Fz"], s["energy"] = obs[:, 0], obs[:, 1], obs[:, 2], obs[:, 3]
     s["x1dot"], s["y1dot"], s["z1dot"] = obs[:, 4], obs[:, 5], obs[:, 6]
-    if p[P.MODEL] != P.FLEXIBLE:  # w1 is an output: its static equilibrium (quasistatic) or 0 (rigid)
+    if plate_model:  # the members after the first (which is w1), each after the rolling state
+        for k, name in enumerate(physics.vector_members(p)[1:], start=1):
+            s[name], s[name + "dot"] = Y[:, P.N_STATE + 2 * k - 2].copy(), Y[:, P.N_STATE + 2 * k - 1].copy()
+    elif p[P.MODEL] != P.FLEXIBLE:  # w1 is an output: its static equilibrium (quasistatic) or 0 (rigid)
         s["w1"] = obs[:, 7].copy()
         s["w1dot"] = np.gradient(s["w1"], 1.0 / fs) if s["w1"].size > 1 else np.zeros_like(s["w1"])
     return s
@@ -363,6 +394,45 @@ CONSTRAINT_BOUND = 1e-8
 RESIDUAL_BLOCK, RESIDUAL_BLOCK_BYTES = 1 << 16, 800
 
 
+def _rim_shapes(fields, gamma, order):
+    """The members' rim shapes' ``order``-th derivative along gamma at angles ``gamma`` (n_members, n)."""
+    n = fields[:, P.NODAL_DIAMETERS, None]
+    wave = (1j * n) ** order * np.exp(1j * n * gamma[None, :])
+    return fields[:, P.RIM, None] * np.where(fields[:, P.TRIG, None] == 1.0, wave.imag, wave.real)
+
+
+def plate_residuals(s, p):
+    """:func:`constraint_residuals` of the plate model, ``(holonomic, rolling)``, shape (n_samples,).
+
+    Formed from the signals apart from the kernel: the lowest rim point gamma* by Newton's method
+    on the rim's height ``R sin(theta) sin(gamma + psi) + cos(theta) w_rim(gamma)`` (vectorised),
+    |z1 + that height| / R, and the velocity of the material point there, |r1' + omega x rho*
+    + n w*'|, over R max|omega| so far.
+    """
+    fields = np.asarray(p[P.N_PARAMS:]).reshape(-1, P.MEMBER_FIELDS)
+    names = ("w1",) + physics.vector_members(p)[1:]
+    q = np.array([s[name] for name in names])
+    dq = np.array([s["w1dot" if name == "w1" else name + "dot"] for name in names])
+    radius, st, ct = p[P.RADIUS], np.sin(s["theta"]), np.cos(s["theta"])
+    gamma = -0.5 * np.pi - s["psi"]
+    for _ in range(8):
+        slope = radius * st * np.cos(gamma + s["psi"]) + ct * np.sum(q * _rim_shapes(fields, gamma, 1), axis=0)
+        bend = -radius * st * np.sin(gamma + s["psi"]) + ct * np.sum(q * _rim_shapes(fields, gamma, 2), axis=0)
+        gamma = gamma - slope / bend
+    arm = np.array([np.cos(gamma), np.sin(gamma)]) * radius          # the rim point in the plate, m
+    w_rim = np.sum(q * _rim_shapes(fields, gamma, 0), axis=0)
+    w_rate = np.sum(dq * _rim_shapes(fields, gamma, 0), axis=0)
+    a, a_dot = rotation_matrix(s["phi"], s["theta"], s["psi"], rates=(s["phidot"], s["thetadot"], s["psidot"]))
+    body = np.stack([arm[0], arm[1], w_rim], axis=-1)
+    rho = np.einsum("nij,nj->ni", a, body)
+    holonomic = np.abs(s["z1"] + rho[:, 2]) / radius
+    velocity = (np.stack([s["x1dot"], s["y1dot"], s["z1dot"]], axis=-1) + np.einsum("nij,nj->ni", a_dot, body)
+                + a[:, :, 2] * w_rate[:, None])
+    omega = np.sqrt(s["phidot"] ** 2 + s["thetadot"] ** 2 + s["psidot"] ** 2)
+    speed = radius * np.maximum.accumulate(np.maximum(omega, 1e-300)) if omega.size else omega
+    return holonomic, np.max(np.abs(velocity), axis=1, initial=0.0) / speed
+
+
 def constraint_residuals(s, p):
     """Per-sample residuals of the contact constraints, dimensionless.
 
@@ -372,6 +442,8 @@ def constraint_residuals(s, p):
     over R z1 max|omega|, the max over the samples so far (so a sample's residual does not depend
     on later ones; A' formed from the partial derivatives of Eq. (4), independently of the kernel).
     """
+    if p[P.MODEL] == P.PLATE:
+        return plate_residuals(s, p)
     radius = p[P.RADIUS]
     z1 = s["z1"]
     omega = np.sqrt(s["phidot"] ** 2 + s["thetadot"] ** 2 + s["psidot"] ** 2)

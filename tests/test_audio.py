@@ -4,7 +4,7 @@ import pytest
 import soundfile as sf
 
 from pipeline.audio.check import pitch_check, spectral_centroid, track_check
-from pipeline.audio.plate import free_plate_modes, plate_frequency_scale, shape
+from pipeline.physics.free_plate import free_plate_modes, plate_frequency_scale, shape
 from pipeline.audio.synthesis import harmonic_tone, modal_synthesis, resonator, to_audio_rate
 from pipeline.audio.wav import PEAK, finish, read_mono, write_wav
 

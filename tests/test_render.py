@@ -7,7 +7,7 @@ import pytest
 import soundfile as sf
 
 from pipeline.audio.check import load_librosa, modulation_peak, onset_envelope, pitch_check
-from pipeline.audio.plate import free_plate_modes
+from pipeline.physics.free_plate import free_plate_modes
 from pipeline.audio.wav import read_mono
 from pipeline.scene import SceneError
 from pipeline.stages import run_analyze, run_simulate

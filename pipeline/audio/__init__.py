@@ -10,7 +10,7 @@
 The stage that uses them is :func:`pipeline.stages.render.run_render`.
 """
 from .check import pitch_check, spectral_centroid, track_check
-from .plate import PlateMode, free_plate_modes, plate_frequency_scale
+from ..physics.free_plate import PlateMode, free_plate_modes, plate_frequency_scale
 from .synthesis import harmonic_tone, modal_synthesis, resonator, to_audio_rate
 from .wav import PEAK, PEAK_DBFS, finish, read_mono, write_wav
 

@@ -2,7 +2,7 @@
 :func:`render_audification`) and the measures of a physical render.
 
 ``audio/physical.wav`` (kind ``physical``)
-    The disk's own free-plate bending modes (:mod:`pipeline.audio.plate`) driven at the
+    The disk's own free-plate bending modes (:mod:`pipeline.physics.free_plate`) driven at the
     rim by the simulated normal-force fluctuation ``Fz - mean(Fz)``, in real time (file
     time = simulated time, factor 1). Mode placement: the axisymmetric (0,1) mode, the
     free-plate mode the model's ``w1`` stands for (w1's paraboloid vanishes on the rim, so it
@@ -44,7 +44,7 @@ import numpy as np
 from scipy import interpolate, signal
 
 from . import check as audio_check
-from .plate import W1_MODE, free_plate_modes, plate_frequency_scale
+from ..physics.free_plate import W1_MODE, free_plate_modes, plate_frequency_scale
 from .synthesis import harmonic_tone, modal_synthesis, to_audio_rate
 
 #: Default transposition rule: smallest power of two putting the median forced frequency here...

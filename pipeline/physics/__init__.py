@@ -11,12 +11,13 @@ from .coordinates import knee_offset, knee_rate, knee_zone, to_integration, to_p
 from .friction import SIGN_LAWS
 from .initial import axis_spin, from_coordinates, pseudosteady
 from .linearize import rigid_limit, rolling_hz
+from .modes import TRIGS, member_name, plate_members
 
 __all__ = [
     "EVENT_NAMES", "JACOBIAN_COLUMNS", "SLIDING_JACOBIAN_COLUMNS", "STOP_EVENTS", "difference_limit", "events", "mechanical_energy", "motion",
     "observe", "rhs", "sticking_slip", "knee_offset", "knee_rate", "knee_zone", "to_integration", "to_physical",
     "axis_spin", "from_coordinates", "pseudosteady", "deformable_parameters", "linearized_parameters",
-    "parameter_vector",
+    "member_vector", "parameter_vector", "vector_members",
     "rolling_bending_hz",
 ]
 
@@ -52,7 +53,25 @@ def parameter_vector(scene):
     p[P.SIGN_LAW] = SIGN_LAWS.index(scene.friction.sign)
     p[P.SLIP1] = p[P.SLIP2] = p[P.SLIP3] = 1.0  # set per segment by switching.start / switch
     p[P.KNEE] = knee_offset(p[P.SIGN_LAW], p[P.SIGN_WIDTH], p[P.D1], p[P.GRAVITY], p[P.RADIUS])
+    if scene.model == "plate":
+        p = np.concatenate([p, member_vector(plate_members(scene.disk, scene.plate.modes, scene.plate.shape),
+                                             scene.dissipation.beta)])
+        p[P.MEMBERS] = (p.size - P.N_PARAMS) // P.MEMBER_FIELDS
     return p
+
+
+def vector_members(p):
+    """The signal names of the plate model's members in parameter vector ``p`` (none for the other models)."""
+    fields = np.asarray(p[P.N_PARAMS:], dtype=float).reshape(-1, P.MEMBER_FIELDS)
+    return tuple(member_name(int(f[P.NODAL_DIAMETERS]), int(f[P.NODAL_CIRCLES]), TRIGS[int(f[P.TRIG])]) for f in fields)
+
+
+def member_vector(members, beta):
+    """The parameter vector's tail for the plate model's ``members`` (:mod:`.modes`), each damped
+    by ``beta`` (kg/s): :data:`pipeline.physics.parameters.MEMBER_FIELDS` entries per member."""
+    return np.array([(m.n, TRIGS.index(m.trig), m.rim, m.first_moment, m.mass, m.stiffness, beta, m.s)
+                     for m in members],
+                    dtype=float).ravel()
 
 
 def deformable_parameters(scene):

@@ -152,23 +152,10 @@ def dynamics_at(y, thetadot, p):
     rr = r * r
     dyg, dzg = centre_arm_rate(r, st, ct, w1)
 
-    # Dissipative moment (Eq. 11) on the rates omega.a1, omega.a2, omega.a3.
+    # Dissipative moment (Eq. 11) on the rates omega.a1, omega.a2, omega.a3, the air layer's and rolling
+    # resistance's lever arm over |omega_t| (its moment, delta Fz along omega_t, waits for Fz).
     om1, om2, om3 = dth, -dpsi * st, dphi + dpsi * ct
-    width = p[SIGN_WIDTH]
-    if exact:  # signs are constants of the segment; a sticking d1 term is solved for below
-        s1 = 0.0 if stick else p[D1] * p[SLIP1]
-        s2 = p[D2] * p[SLIP2]
-        s3 = p[D3] * p[SLIP3]
-    else:
-        s1 = p[D1] * smooth_sign(om1, width) if p[D1] != 0.0 else 0.0
-        s2 = p[D2] * smooth_sign(om2, width) if p[D2] != 0.0 else 0.0
-        s3 = p[D3] * smooth_sign(om3, width) if p[D3] != 0.0 else 0.0
-    # The air layer's viscous moment on omega_t = (om1, om2), and rolling resistance's lever arm
-    # over |omega_t| (its moment, delta Fz along omega_t, waits for Fz): :mod:`.resistance`.
-    air = air_layer_damping(p[AIR], r, st)
-    s1 += air * om1
-    s2 += air * om2
-    lever = p[ROLLING] * smooth_direction(om1, om2, width) if p[ROLLING] != 0.0 else 0.0
+    s1, s2, s3, lever = dissipative_moment(om1, om2, om3, st, p, stick)
 
     # Generalized mass per unit mass (in metres squared; metres for the w1 coupling, 1 for w1
     # itself) and loads per unit mass (generalized force minus the inertia forces at u' = 0).
@@ -264,6 +251,30 @@ def dynamics_at(y, thetadot, p):
     force = (cphi * f0 - sphi * f1, sphi * f0 + cphi * f1, fz)
     slip_rate = (cphi * sigma1 - sphi * sigma2, sphi * sigma1 + cphi * sigma2)
     return (ddphi, ddth, ddpsi, ddw), velocity, force, power, hold, slip_rate
+
+
+@kernel
+def dissipative_moment(om1, om2, om3, st, p, stick):
+    """Coefficients of the dissipative moment ``-(s1 a1 + s2 a2 + s3 e_z)`` on the rates
+    omega.a1, omega.a2, omega.a3 (rad/s) at sin(theta) ``st``, N m, and rolling resistance's lever
+    arm over |omega_t|, m s (its moment, ``-lever Fz (om1 a1 + om2 a2)``, waits for Fz).
+
+    Eq. (11)'s d_i terms under the scene's sign law (exact: the segment's signs, and none from d1
+    while theta' ``stick``-s: the moment that holds it is solved for) and the air layer's viscous
+    moment on omega_t = (om1, om2) (:mod:`.resistance`).
+    """
+    if p[SIGN_LAW] == EXACT:
+        s1 = 0.0 if stick else p[D1] * p[SLIP1]
+        s2 = p[D2] * p[SLIP2]
+        s3 = p[D3] * p[SLIP3]
+    else:
+        width = p[SIGN_WIDTH]
+        s1 = p[D1] * smooth_sign(om1, width) if p[D1] != 0.0 else 0.0
+        s2 = p[D2] * smooth_sign(om2, width) if p[D2] != 0.0 else 0.0
+        s3 = p[D3] * smooth_sign(om3, width) if p[D3] != 0.0 else 0.0
+    air = air_layer_damping(p[AIR], p[RADIUS], st)
+    lever = p[ROLLING] * smooth_direction(om1, om2, p[SIGN_WIDTH]) if p[ROLLING] != 0.0 else 0.0
+    return s1 + air * om1, s2 + air * om2, s3, lever
 
 
 @kernel

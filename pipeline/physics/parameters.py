@@ -29,7 +29,15 @@ EXACT_STICK = 22  # the coulomb law: 1 if P sticks by the rolling constraint (lo
 STUCK = 23        # exact stick: 1 while P sticks (the rolling law holds it), set per segment
 PASSING = 24      # exact stick: 1 while a sliding slip passes through the knee without sticking, set per segment
 MU_KINETIC = 25   # the coulomb law's coefficient while P slides (at most MU; MU itself by default)
-N_PARAMS = 26
+MEMBERS = 26      # the plate model: how many modal coordinates (members) follow; 0 for the other models
+N_PARAMS = 27
+#: The plate model's members, from index N_PARAMS on, MEMBER_FIELDS entries each (SI): nodal
+#: diameters n, TRIG (0: f = W cos(n gamma) on the rim, 1: W sin(n gamma)), the rim amplitude W
+#: (1 for the free modes, 0 for the paper's shape), the first moment a = rho c int f dA (kg), the
+#: modal mass c = rho c int f^2 dA (kg), stiffness K (N/m), damping beta (kg/s) and nodal circles s
+#: (:func:`pipeline.physics.modes.plate_members`).
+NODAL_DIAMETERS, TRIG, RIM, FIRST_MOMENT, MODAL_MASS, MODAL_STIFFNESS, MODAL_DAMPING, NODAL_CIRCLES = range(8)
+MEMBER_FIELDS = 8
 
 #: Contact laws, by code: ``rolling`` (the paper: P never slips, the horizontal reaction is a
 #: multiplier) and ``coulomb`` (P slides once the reaction leaves the friction cone; the slip
@@ -37,12 +45,13 @@ N_PARAMS = 26
 CONTACT_LAWS = ("rolling", "coulomb")
 ROLLING_CONTACT, COULOMB = range(2)
 
-#: Fidelity levels, by code: ``flexible`` integrates all seven coordinates; ``quasistatic``
+#: Fidelity levels, by code: ``flexible`` integrates all seven coordinates; ``plate`` the rigid
+#: motion with a list of plate modes (:mod:`pipeline.physics.plate`); ``quasistatic``
 #: and ``rigid`` integrate the rigid disk (w1 = w1' = 0 in the dynamics, no stiff bending mode
 #: to resolve); ``quasistatic`` then reports w1 at its static equilibrium under the contact
 #: force (:func:`pipeline.physics.dynamics.quasistatic_bending`), ``rigid`` reports w1 = 0.
-MODELS = ("flexible", "quasistatic", "rigid")
-FLEXIBLE, QUASISTATIC, RIGID = range(3)
+MODELS = ("flexible", "quasistatic", "rigid", "plate")
+FLEXIBLE, QUASISTATIC, RIGID, PLATE = range(4)
 
 # State vector y: rigid angles, bending mode, their rates, and the work dissipated so far; under
 # Coulomb contact (only) two more, the velocity of the material point at P (the slip, m/s, floor frame).
@@ -50,4 +59,5 @@ FLEXIBLE, QUASISTATIC, RIGID = range(3)
 # THETADOT as its knee coordinate (pipeline.physics.coordinates; theta' itself when KNEE = 0).
 X1, Y1, PHI, THETA, PSI, W1, PHIDOT, THETADOT, PSIDOT, W1DOT, DISSIPATED, SLIP_X, SLIP_Y = range(13)
 N_STATE = 11            # the rolling contact's state
+# The plate model's members: the first in W1, W1DOT; member k >= 1 at N_STATE + 2 (k - 1) and its rate after it.
 N_SLIDING_STATE = 13    # Coulomb contact's

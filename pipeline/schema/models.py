@@ -20,6 +20,7 @@ from pydantic import Field, TypeAdapter, field_validator, model_validator
 from ..integrate.rk import METHODS as SOLVER_METHODS
 from ..physics.friction import DEFAULT_SLIP_WIDTH, DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH, SIGN_LAWS
 from ..physics.initial import rolling_velocity
+from ..physics.modes import SHAPES
 from ..physics.parameters import CONTACT_LAWS, MODELS
 from .analyses import requested_analyses
 from .errors import SceneError, invalid, show
@@ -29,7 +30,7 @@ from .walk import fields_of, tag
 
 __all__ = [
     "CONTACT_LAWS", "DEFAULT_SIGN_WIDTH", "DEFAULT_SLIP_WIDTH", "INITIAL_KINDS", "MODELS", "SCENE_MODELS", "SIGN_LAWS", "THICK_DISK_RATIO",
-    "AxisSpinStart", "Contact", "Disk", "Dissipation", "Friction", "Initial", "InitialStart", "PseudosteadyStart",
+    "AxisSpinStart", "Contact", "Disk", "Dissipation", "Friction", "Initial", "InitialStart", "Plate", "PseudosteadyStart",
     "Scene", "Solver", "Start", "StateStart",
 ]
 
@@ -39,6 +40,7 @@ THICK_DISK_RATIO = 0.1      # c/R above which the thin-plate model is questionab
 SCENE_MODELS = ("auto", *MODELS)
 MIN_THICKNESS_RATIO = 1e-4  # c/R below which the plate is a membrane (and K_w underflows toward 0)
 MAX_MOMENT_RATIO = 10.0     # d_i / (m g R) beyond which the disk stops within a fraction of a turn
+MEMBER_SIGNAL = re.compile(r"q\d\d[cs]?(dot)?")  # a plate member's signal (pipeline.physics.modes.member_name)
 SCENE_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")  # a folder name, never a path
 MAX_B_RATIO = 100.0         # b / R beyond which no pseudosteady motion is a rolling disk's
 Z1_TOLERANCE = 1e-9         # |z1 - R sin(theta)| allowed in a 'state' start, in units of R
@@ -248,6 +250,46 @@ class Contact(Block):
         return self
 
 
+#: Members (modal coordinates) a plate model may carry at most: each adds a stiff frequency.
+MAX_PLATE_MEMBERS = 12
+
+
+@block
+class Plate(Block):
+    """The plate model's modes (``model: plate``): a list of (nodal diameters n, nodal circles s),
+    each bringing one member (n = 0) or its cos and sin members (n >= 1), and their ``shape``:
+    ``free`` (Kirchhoff free-plate modes) or ``paper`` (the paper's f = 1 - r^2/R^2, mode (0, 1)
+    only). :mod:`pipeline.physics.modes`."""
+
+    modes: tuple[tuple[Whole, Whole], ...] = field("give a list of [n, s] pairs (nodal diameters, nodal circles), "
+                                                   "e.g. [[0, 1], [2, 0]]", ((0, 1), (2, 0)))
+    shape: Literal[SHAPES] = field(f"choose one of {_choices(SHAPES)}", "free")
+
+    @model_validator(mode="after")
+    def _elastic(self) -> Plate:
+        if not self.modes:
+            raise invalid("is empty", fix="give at least one mode, e.g. [[0, 1]]", path="modes")
+        for i, (n, s) in enumerate(self.modes):
+            if not 0 <= n <= 9 or not 0 <= s <= 9:
+                raise invalid(f"[{n}, {s}] is beyond the modes offered", path=f"modes[{i}]",
+                              fix="give n and s from 0 to 9")
+            if n < 2 and s == 0:
+                raise invalid(f"[{n}, {s}] is no elastic free-plate mode", path=f"modes[{i}]",
+                              fix="give n >= 0 and s >= 0, s >= 1 for n = 0 or 1 ((0, 0) and (1, 0) are the rigid "
+                                  "translation and rocking), e.g. [2, 0]")
+            if self.shape == "paper" and (n, s) != (0, 1):
+                raise invalid(f"[{n}, {s}] has no paper shape: the paper's f = 1 - r^2/R^2 is the mode (0, 1) only",
+                              path=f"modes[{i}]", fix="give modes: [[0, 1]] with shape paper, or shape: free")
+        if len(set(self.modes)) != len(self.modes):
+            raise invalid(f"lists a mode twice: {[list(m) for m in self.modes]}", fix="list each mode once",
+                          path="modes")
+        members = sum(1 if n == 0 else 2 for n, _ in self.modes)
+        if members > MAX_PLATE_MEMBERS:
+            raise invalid(f"has {members} members (n >= 1 modes count twice), above {MAX_PLATE_MEMBERS}",
+                          fix=f"give at most {MAX_PLATE_MEMBERS} members", path="modes")
+        return self
+
+
 @block
 class Solver(Block):
     """Integrator settings: rtol, fs (Hz; None = chosen from the disk and model:
@@ -277,9 +319,9 @@ class Solver(Block):
         if store is None:
             return store
         for i, name in enumerate(store):
-            if name not in SIGNALS + SLIP_SIGNALS:
-                raise invalid(f"unknown signal {name!r}", fix=f"give names from {list(SIGNALS + SLIP_SIGNALS)}",
-                              path=f"[{i}]")
+            if name not in SIGNALS + SLIP_SIGNALS and not MEMBER_SIGNAL.fullmatch(name):
+                raise invalid(f"unknown signal {name!r}", fix=f"give names from {list(SIGNALS + SLIP_SIGNALS)}, or a "
+                              "plate member's (q20c, q20cdot, ...)", path=f"[{i}]")
         if len(set(store)) != len(store):
             raise invalid(f"a signal is listed twice in {list(store)}", fix="list each signal once")
         return store
@@ -317,6 +359,7 @@ class Scene(Block):
     contact: Contact = field("give a mapping with law (rolling or coulomb), and for coulomb mu and optionally width",
                              Contact())
     solver: Solver = field("give a mapping with rtol, fs, theta_min_deg, max_steps, method", Solver())
+    plate: Plate = field("give a mapping with modes (a list of [n, s]) and shape (free or paper)", Plate())
     mu: vector(None, Positive) = field("give a list of friction coefficients > 0, e.g. [0.2, 0.3, 0.5]",
                                        (0.2, 0.3, 0.5))
     analysis: Free = field("give a mapping or a list of plain data (or leave it out)", None)
@@ -371,15 +414,33 @@ class Scene(Block):
         return self
 
     @model_validator(mode="after")
+    def _plate_model(self) -> Scene:
+        """The plate model rolls (no Coulomb contact) under the smooth sign law (no exact switching yet)."""
+        if self.model != "plate":
+            return self
+        if self.contact.law != "rolling":
+            raise invalid(f"is {self.contact.law!r}, but model plate rolls", path="contact.law",
+                          fix="set contact.law: rolling, or model: flexible for Coulomb contact")
+        if self.friction.sign != "smooth":
+            raise invalid(f"is {self.friction.sign!r}, but model plate integrates the smooth law only",
+                          path="friction.sign", fix="set friction.sign: smooth (with its width), or model: flexible")
+        return self
+
+    @model_validator(mode="after")
     def _stores_what_is_read(self) -> Scene:
         """``solver.store`` holds what the scene's analyses and renders read, and no slip without sliding."""
         store = self.solver.store
         if store is None:
             return self
+        every = signals_of(self.contact.law, self.plate.modes if self.model == "plate" else None)
         for i, name in enumerate(store):
-            if name not in signals_of(self.contact.law):
+            if name in SLIP_SIGNALS and name not in every:
                 raise invalid(f"{name!r} is a sliding contact's signal, but contact.law rolling never slips",
                               fix=f"set contact.law: coulomb, or leave {name} out", path=f"solver.store[{i}]")
+            if name not in every:
+                raise invalid(f"{name!r} is no member of this scene's plate modes {[list(m) for m in self.plate.modes]}"
+                              f"{'' if self.model == 'plate' else ' (model plate only)'}",
+                              fix=f"give members of plate.modes, or leave {name} out", path=f"solver.store[{i}]")
         try:
             analyses = requested_analyses(self)
         except SceneError:  # a bad analysis list is refused by its own stage, in its own words

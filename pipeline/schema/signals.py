@@ -5,6 +5,7 @@ what a requested analysis or render would miss, so that a scene which could not 
 or heard is refused when it is loaded, not after its simulation. The report draws the
 figures whose signals are stored (:data:`pipeline.stages.report.FIGURE_READS`).
 """
+from ..physics.modes import member_names
 
 #: Signals of every run, in ``trajectory.npz``'s order (units: :class:`pipeline.simulation.Trajectory`).
 SIGNALS = ("t", "x1", "y1", "z1", "phi", "theta", "psi", "w1", "phidot", "thetadot", "psidot", "w1dot",
@@ -26,9 +27,12 @@ AUDIO_READS = {"physical": ("Fz",), "pitch": (), "audification": ("w1",)}
 KINDS, DEFAULT_KINDS = tuple(AUDIO_READS), ("physical", "pitch")
 
 
-def signals_of(law):
-    """Every signal a run under contact ``law`` (``rolling`` or ``coulomb``) holds, in order."""
-    return SIGNALS + SLIP_SIGNALS if law == "coulomb" else SIGNALS
+def signals_of(law, modes=None):
+    """Every signal a run under contact ``law`` (``rolling`` or ``coulomb``) holds, in order; with the
+    plate model's ``modes`` (list of (n, s)), its members after the first (which is ``w1``): each
+    coordinate (m) and its rate (``...dot``, m/s)."""
+    extra = tuple(name + rate for name in member_names(modes)[1:] for rate in ("", "dot")) if modes else ()
+    return (SIGNALS + SLIP_SIGNALS if law == "coulomb" else SIGNALS) + extra
 
 
 def requested_kinds(audio):

@@ -137,3 +137,70 @@ def plate_frequency_scale(E, rho, nu, R, h):
     """``sqrt(D / (rho h)) / (2 pi R^2)``, Hz: a mode's frequency is this times ``lam^2``."""
     D = E * h ** 3 / (12 * (1 - nu * nu))
     return float(np.sqrt(D / (rho * h)) / (2 * np.pi * R * R))
+
+
+def find_mode(nu, n, s):
+    """The free-plate mode of ``n`` nodal diameters and ``s`` nodal circles (Leissa's naming).
+
+    Raises
+    ------
+    ValueError
+        For (0, 0) and (1, 0), the rigid translation and rocking (no elastic mode), or a negative
+        index.
+    """
+    if n < 0 or s < 0 or (n < 2 and s == 0):
+        raise ValueError(f"({n}, {s}) is no elastic free-plate mode: n >= 0, s >= 0, and s >= 1 for n = 0 or 1 "
+                         "((0, 0) and (1, 0) are the rigid translation and rocking)")
+    index = s - 1 if n < 2 else s
+    lam_max = 8.0
+    while True:
+        roots = _roots(n, nu, lam_max)
+        if len(roots) > index and roots[index] < lam_max - 0.5:
+            return _make_mode(n, index, roots[index], nu)
+        lam_max *= 1.5
+
+
+def radial_derivatives(mode: PlateMode, u, nu):
+    """``W``, ``dW/du``, ``d2W/du2`` of :func:`shape` at ``u = r / R`` (the I_n part scaled as there)."""
+    u = np.asarray(u, dtype=float)
+    a, b, _, _ = _abcd(mode.n, mode.lam, nu)
+    x, lam, coefficient = mode.lam * u, mode.lam, (a / b) * np.exp(-mode.lam)
+    return tuple(lam ** k * (special.jvp(mode.n, x, k) + coefficient * special.ivp(mode.n, x, k)) for k in range(3))
+
+
+#: Gauss-Legendre nodes on [0, 1] of the radial integrals (the shapes are smooth: 96 nodes hold
+#: the low modes' integrals to round-off).
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(96)
+_U, _W = 0.5 * (_NODES + 1.0), 0.5 * _WEIGHTS
+
+
+def modal_integrals(radial, n, nu):
+    """The dimensionless integrals of a bending shape ``w = W(r / R) cos(n theta)`` (or sin).
+
+    Parameters
+    ----------
+    radial : callable
+        ``radial(u) -> (W, W', W'')`` at ``u = r / R`` (derivatives in u).
+    n : int
+        Nodal diameters.
+    nu : float
+        Poisson's ratio.
+
+    Returns
+    -------
+    first, mass, stiffness : float
+        ``int W dA``, ``int w^2 dA`` over R^2, and Kirchhoff's strain energy of unit amplitude
+        over D / (2 R^2),
+        ``int [(lap w)^2 - 2 (1 - nu) (w_xx w_yy - w_xy^2)] dA`` times R^2: the modal stiffness is
+        ``D stiffness / R^2`` and the modal mass ``rho h R^2 mass``.
+    """
+    W, dW, ddW = radial(_U)
+    u = _U
+    ring_cos = 2.0 * np.pi if n == 0 else np.pi   # the angular integrals of cos^2 and sin^2 (n theta)
+    ring_sin = 0.0 if n == 0 else np.pi
+    laplacian = ddW + dW / u - n * n * W / u ** 2
+    gauss = ring_cos * ddW * (dW / u - n * n * W / u ** 2) - ring_sin * n * n * (dW / u - W / u ** 2) ** 2
+    first = 2.0 * np.pi * np.sum(_W * W * u) if n == 0 else 0.0
+    mass = ring_cos * np.sum(_W * W * W * u)
+    stiffness = np.sum(_W * (ring_cos * laplacian ** 2 - 2.0 * (1.0 - nu) * gauss) * u)
+    return float(first), float(mass), float(stiffness)
