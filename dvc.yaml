@@ -34,6 +34,7 @@ stages:
         - scenes.${key}.friction
         - scenes.${key}.contact
         - scenes.${key}.solver
+        - scenes.${key}.plate
         - scenes.${key}.analysis   # model: auto reads the analysis list (pipeline/model_choice.py)
       outs:
         - data/${key}/trajectory.npz
@@ -54,6 +55,7 @@ stages:
         - pipeline/analysis/contact.py
         - pipeline/analysis/frequencies.py
         - pipeline/analysis/measure.py
+        - pipeline/analysis/modes.py
         - pipeline/analysis/natural.py
         - pipeline/analysis/rise.py
         - pipeline/analysis/spectral.py
@@ -66,10 +68,12 @@ stages:
         - pipeline/physics/__init__.py
         - pipeline/physics/coordinates.py
         - pipeline/physics/dynamics.py
+        - pipeline/physics/free_plate.py
         - pipeline/physics/friction.py
         - pipeline/physics/initial.py
         - pipeline/physics/kinematics.py
         - pipeline/physics/linearize.py
+        - pipeline/physics/modes.py
         - pipeline/physics/parameters.py
         - pipeline/physics/resistance.py
         - pipeline/scene.py
@@ -106,12 +110,12 @@ stages:
         - pipeline/analysis/contact.py
         - pipeline/analysis/frequencies.py
         - pipeline/analysis/measure.py
+        - pipeline/analysis/modes.py
         - pipeline/analysis/natural.py
         - pipeline/analysis/rise.py
         - pipeline/analysis/spectral.py
         - pipeline/audio/__init__.py
         - pipeline/audio/check.py
-        - pipeline/audio/plate.py
         - pipeline/audio/renders.py
         - pipeline/audio/settings.py
         - pipeline/audio/synthesis.py
@@ -125,10 +129,12 @@ stages:
         - pipeline/physics/__init__.py
         - pipeline/physics/coordinates.py
         - pipeline/physics/dynamics.py
+        - pipeline/physics/free_plate.py
         - pipeline/physics/friction.py
         - pipeline/physics/initial.py
         - pipeline/physics/kinematics.py
         - pipeline/physics/linearize.py
+        - pipeline/physics/modes.py
         - pipeline/physics/parameters.py
         - pipeline/physics/resistance.py
         - pipeline/scene.py
@@ -171,10 +177,12 @@ stages:
         - pipeline/physics/__init__.py
         - pipeline/physics/coordinates.py
         - pipeline/physics/dynamics.py
+        - pipeline/physics/free_plate.py
         - pipeline/physics/friction.py
         - pipeline/physics/initial.py
         - pipeline/physics/kinematics.py
         - pipeline/physics/linearize.py
+        - pipeline/physics/modes.py
         - pipeline/physics/parameters.py
         - pipeline/physics/resistance.py
         - pipeline/report/__init__.py
@@ -209,10 +217,12 @@ stages:
       - pipeline/physics/__init__.py
       - pipeline/physics/coordinates.py
       - pipeline/physics/dynamics.py
+      - pipeline/physics/free_plate.py
       - pipeline/physics/friction.py
       - pipeline/physics/initial.py
       - pipeline/physics/kinematics.py
       - pipeline/physics/linearize.py
+      - pipeline/physics/modes.py
       - pipeline/physics/parameters.py
       - pipeline/physics/resistance.py
       - pipeline/report/__init__.py
@@ -247,6 +257,7 @@ plots:
         data/nonsteady/tracks.csv: *forced
         data/conservative/tracks.csv: *forced
         data/pseudosteady_coulomb/tracks.csv: *forced
+        data/pseudosteady_plate/tracks.csv: *forced
         data/toy/tracks.csv: *forced
         data/coin/tracks.csv: *forced
   - natural_frequency:

@@ -14,6 +14,7 @@ scenes:
     contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float64, store: null}
+    plate: null
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null
@@ -28,6 +29,7 @@ scenes:
     contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float64, store: null}
+    plate: null
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null
@@ -42,6 +44,7 @@ scenes:
     contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float64, store: null}
+    plate: null
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null
@@ -56,6 +59,7 @@ scenes:
     contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float64, store: null}
+    plate: null
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, natural, contact, rise_fit]
     audio: null
@@ -70,9 +74,25 @@ scenes:
     contact: {law: coulomb, mu: 0.3, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float64, store: null}
+    plate: null
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, contact, rise_fit]
     audio: null
+  pseudosteady_plate:   # the paper's Figs. 3-7 scene with the plate's own modes (0,1) and (2,0): is a line locked to psi'?
+    model: plate
+    disk: {E: 193e9, rho: 7860, nu: 0.30, R: 0.5, c: 0.01}
+    g: 9.81
+    dissipation: {d: [30, 3, 0], beta: 100, rolling_resistance: 0.0, air_viscosity: 0.0}
+    initial: {kind: pseudosteady, theta_deg: 20, b: 0.0, P: [1.0, 1.0], phi_deg: 0, psi_deg: 0, slip: [0, 0]}
+    t_end: 16
+    friction: {sign: exact, width: 1e-7}   # the smooth law's knee costs the plate 14x (docs/model.md)
+    contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
+    solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
+             precision: float64, store: null}
+    plate: {modes: [[0, 1], [2, 0]], shape: free}
+    mu: [0.2, 0.3, 0.5]
+    analysis: [forced, contact, rise_fit]
+    audio: {kinds: [modal, physical, pitch]}
   toy:   # the commercial Euler's Disk on a mirror, with the dissipation of a real disk (docs/scenes.md)
     model: rigid    # c/R = 0.33: no thin plate; its bending mode (~19 kHz) lies 90x above the highest whirr
     disk: {E: 210e9, rho: 7810, nu: 0.29, R: 0.0375, c: 0.0125}   # AISI 52100 chrome steel, 75 mm, 0.43 kg
@@ -84,6 +104,7 @@ scenes:
     contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 0.02, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float32, store: null}
+    plate: null
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, contact, rise_fit]
     audio: {kinds: [pitch]}
@@ -98,6 +119,7 @@ scenes:
     contact: {law: coulomb, mu: 0.3, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-11, fs: null, theta_min_deg: 0.02, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float32, store: null}   # rtol: sliding's energy budget closes to 3e-9 (2.7e-8 at 1e-10)
+    plate: null
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, contact, rise_fit]
     audio: {kinds: [pitch]}

@@ -4,6 +4,7 @@
 writes nothing to disk. :func:`disk_problem` is the scene as an integration problem, which
 the benchmark hands to other steppers.
 """
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -47,17 +48,18 @@ def disk_loop(scene):
     return integrate_sliding_disk if scene.contact.law == "coulomb" else integrate_disk
 
 
-def watched_events(p):
+def watched_events(p, *, hold=holding_ratio, first_switch=physics.STOP_EVENTS):
     """The disk's events for a stepper that evaluates them one by one: theta_min, and the
-    friction switches of the terms that can switch (the exact law, d_i > 0); lift-off is
-    watched by the compiled loop only."""
+    friction switches of the terms that can switch (the exact law, d_i > 0), from event
+    ``first_switch`` on, with the holding ratio ``hold`` (the plate model's: its own); lift-off
+    is watched by the compiled loop only."""
     theta_min = float(p[P.THETA_MIN])
     out = [(0, lambda y, p: y[P.THETA] - theta_min)]
     if p[P.SIGN_LAW] == EXACT:
         for term in range(3):
             if p[P.D1 + term] > 0.0:
-                out.append((physics.STOP_EVENTS + term, lambda y, p, term=term: friction_switch(
-                    y, p, term, holding_ratio(y, p) if term == 0 and p[P.STICK1] == 1.0 else 0.0)))
+                out.append((first_switch + term, lambda y, p, term=term: friction_switch(
+                    y, p, term, hold(y, p) if term == 0 and p[P.STICK1] == 1.0 else 0.0)))
     if p[P.CONTACT] == P.COULOMB and p[P.EXACT_STICK] == 1.0:
         for i in range(3):
             out.append((physics.STOP_EVENTS + switching.FRICTION_TERMS + i, lambda y, p, i=i: contact_switch(
@@ -71,10 +73,12 @@ DISK = driver.System(rhs=physics.rhs, events=physics.events, event_names=physics
                      segment_kinds=("stick", "slip", "flip", "contact_slide", "contact_stick", "contact_pass",
                                     "contact_rearm"),
                      start=switching.start, switch=switching.switch, watched_events=watched_events)
-#: The plate model as the driver sees it: three stops, no segments (the smooth sign law, rolling contact).
+#: The plate model as the driver sees it: three stops and the exact friction law's segments (rolling contact).
 PLATE = driver.System(rhs=plate.plate_rhs, events=plate.plate_events, event_names=plate.PLATE_EVENT_NAMES,
-                      n_stop_events=len(plate.PLATE_EVENT_NAMES), segment_kinds=(), start=switching.start,
-                      switch=switching.switch, watched_events=lambda p: watched_events(p)[:1])
+                      n_stop_events=plate.PLATE_STOP_EVENTS, segment_kinds=("stick", "slip", "flip"),
+                      start=switching.start, switch=switching.switch,
+                      watched_events=functools.partial(watched_events, hold=plate.plate_holding_ratio,
+                                                        first_switch=plate.PLATE_STOP_EVENTS))
 
 
 def stored_signals(scene):

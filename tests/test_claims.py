@@ -91,8 +91,8 @@ def test_scenes_are_found_by_what_they_are_not_by_name():
             "damper": entry({"disk.E": 50e9, "dissipation.beta": 200.0}),  # not a material twin
             "spin": entry({"initial": {"kind": "axis_spin", "theta_deg": 20, "omega": -1.5, "P": [1, 1]}}),
             "lossless": entry({"dissipation": {"d": [0, 0, 0], "beta": 0}})}
-    assert C.identify_scenes(runs) == {"reference": "steel", "softer": "mild", "sliding": None, "nonsteady": "spin",
-                                       "conservative": "lossless"}
+    assert C.identify_scenes(runs) == {"reference": "steel", "softer": "mild", "sliding": None, "plate": None,
+                                       "nonsteady": "spin", "conservative": "lossless"}
     del runs["mild"]
     assert C.identify_scenes(runs)["softer"] is None
 
@@ -229,7 +229,7 @@ def test_run_index_writes_claims_json(tmp_path):
     page, _ = run_index(["short"], data_dir=data, reports_dir=reports)
     result = json.loads((reports / "claims.json").read_text())
     assert result["scenes"]["reference"] == "short"
-    assert len(result["claims"]) == 12 and all(r["verdict"] in (*C.VERDICTS, None) for r in result["claims"])
+    assert len(result["claims"]) == 13 and all(r["verdict"] in (*C.VERDICTS, None) for r in result["claims"])
     assert row(result, "8")["verdict"] == C.HOLDS  # 0.6 s: P has gone round once
     assert row(result, "4")["verdict"] is None  # too short for a window of the forced frequency
     assert row(result, "9")["verdict"] is None and "only in the material" in row(result, "9")["why"]
@@ -265,3 +265,32 @@ def test_slipping_ends_the_motion_only_if_it_brings_the_stop_forward(stop_s, sto
 
 def test_slipping_is_untestable_without_a_sliding_twin():
     assert row(C.paper_claims({"pseudosteady": entry()}), "7b")["verdict"] == C.UNTESTABLE
+
+
+def _plate_twin(sweep_ratio, p5, p95):
+    """The reference with model plate whose (2,0) members carry a sweep line at ``sweep_ratio`` x |psi'|."""
+    sweep = {"ratio_psidot_median": sweep_ratio, "ratio_psidot_p5": p5, "ratio_psidot_p95": p95,
+             "ratio_phidot_median": 2.005, "amplitude_median": 4.9e-4, "Fz_amplitude_median": 0.6,
+             "ratio_vs_theta": [{"theta_deg": 18.0, "ratio_psidot": 1.998, "ratio_psidot_err": 0.011,
+                                 "ratio_phidot": 1.910, "ratio_phidot_err": 0.021, "frames": 10}]}
+    modes = [{"name": "w1", "mode": [0, 1], "member": "cos", "lines": {"wobble": {"Fz_amplitude_median": 12.7}}},
+             {"name": "q20c", "mode": [2, 0], "member": "cos", "lines": {"wobble": {}, "sweep": sweep}}]
+    return entry({"model": "plate", "plate": {"modes": [[0, 1], [2, 0]], "shape": "free"}},
+                 analysis={"forced": FORCED, "modes": modes})
+
+
+@pytest.mark.parametrize("ratio, p5, p95, verdict", [(1.9989, 1.986, 2.015, C.HOLDS), (1.93, 1.90, 1.96, C.FAILS)])
+def test_a_line_locked_to_psidot_with_rim_modes_needs_n_psidot_inside_its_range(ratio, p5, p95, verdict):
+    """Claim 4b against the reference's plate twin (the same scene but for the model): a sweep line at
+    n |psi'| within LOCK_TOLERANCE, n inside its 5-95 % range; its share of Fz against the wobble line's."""
+    runs = {"pseudosteady": entry(), "pseudosteady_plate": _plate_twin(ratio, p5, p95)}
+    assert C.identify_scenes(runs)["plate"] == "pseudosteady_plate"
+    r = row(C.paper_claims(runs), "4b")
+    assert r["verdict"] == verdict, r["why"]
+    if verdict == C.HOLDS:
+        assert r["numbers"]["Fz_sweep_over_wobble"] == pytest.approx(0.6 / 12.7)
+        assert "psi', not phi'" in r["why"]
+
+
+def test_rim_lines_are_untestable_without_a_plate_twin():
+    assert row(C.paper_claims({"pseudosteady": entry()}), "4b")["verdict"] == C.UNTESTABLE

@@ -147,3 +147,40 @@ def test_bad_plate_blocks_are_refused_naming_the_field(plate_block, contact, fix
         data["contact"] = contact
     with pytest.raises(SceneError, match=fix.replace("[", r"\[").replace("]", r"\]")):
         scene_from_dict(data, name="bad")
+
+
+def test_exact_law_stick_holds_theta_with_the_moment_it_reports():
+    """Under the exact law with theta' sticking, theta'' = 0 and the holding ratio is the d1 moment
+    (over d1) that, applied as a slipping term, gives theta'' = 0 with the same accelerations; with
+    the paper's shape it is the flexible model's."""
+    rng = np.random.default_rng(7)
+    exact = {"sign": "exact", "width": 1e-7}
+    free = physics.parameter_vector(plate_scene(friction=exact))
+    paper = physics.parameter_vector(plate_scene(((0, 1),), "paper", friction=exact))
+    flexible = physics.parameter_vector(scene_from_dict(paper_scene(friction=exact), name="flexible"))
+    for _ in range(6):
+        y = random_state(rng, 3, deflection=1e-4)
+        y[P.THETADOT] = 0.0
+        p = free.copy()
+        p[P.STICK1] = 1.0
+        udot, _, _, _, hold, _, _ = plate.plate_dynamics(y, p)
+        assert udot[1] == 0.0 and hold != 0.0
+        slipping = p.copy()
+        slipping[P.STICK1], slipping[P.D1], slipping[P.SLIP1] = 0.0, abs(hold) * p[P.D1], np.sign(hold)
+        again, _, _, _, _, _, _ = plate.plate_dynamics(y, slipping)
+        assert abs(again[1]) < 1e-9 * max(abs(again[0]), abs(again[2]))
+        assert np.allclose(again, udot, rtol=1e-9, atol=1e-9 * np.max(np.abs(udot)))
+        p_paper, p_flexible = paper.copy(), flexible.copy()
+        p_paper[P.STICK1] = p_flexible[P.STICK1] = 1.0
+        one_mode = y[:P.N_STATE]
+        assert plate.plate_holding_ratio(one_mode, p_paper) == pytest.approx(
+            dynamics.holding_ratio(one_mode, p_flexible), rel=1e-10)
+
+
+def test_exact_law_plate_run_is_cheap_and_closes_its_budget():
+    """The shipped plate scene's law: the exact one, segment by segment, with no implicit steps to
+    speak of (the smooth law's knee puts Rodas5P on the members' forced response)."""
+    run = simulation.simulate(plate_scene(t_end=4.0, friction={"sign": "exact", "width": 1e-7}))
+    assert run.stop_reason == "t_end" and run.stats["friction_segments"]["stick"] > 5
+    assert run.stats["implicit_steps"] < 0.01 * run.stats["steps"]
+    assert run.checks["energy_budget_error"] < 1e-9

@@ -17,7 +17,9 @@ from .frequencies import (
 )
 from .natural import (BANDPASS_REL, NATURAL_REFINE, SEARCH_BAND, natural_summary, natural_track, stick_mask,
                       w1_resolution)
+from .modes import modal_lines
 from .rise import fit_rise
+from ..physics.modes import plate_members
 
 #: Names of the tracks in ``analysis.npz`` and their units.
 TRACK_UNITS = {
@@ -74,7 +76,10 @@ def measure(s, scene, fs, *, analyses=ANALYSES, solver=None, contact=None):
     p = physics.linearized_parameters(scene)  # the predictions linearize the deformable disk
     references = linearize.reference_frequencies(p)
     summary = {"analyses": list(analyses), "skipped": {}}
-    tracks = {}
+    tracks, units = {}, dict(TRACK_UNITS)
+    if scene.model == "plate" and "natural" in analyses:
+        summary["skipped"]["natural"] = "model plate: each member's natural line is in modes (analysis forced)"
+        analyses = tuple(a for a in analyses if a != "natural")
     if scene.model != "flexible" and "natural" in analyses:
         summary["skipped"]["natural"] = (f"model '{scene.model}' has no bending mode to measure; use model: "
                                          f"flexible (or, with model: auto, list natural in analysis:)")
@@ -142,6 +147,11 @@ def measure(s, scene, fs, *, analyses=ANALYSES, solver=None, contact=None):
                        f"with b = steady_b(theta, phi') at the frame's phi' (b = 0 for ..._b0)"),
         }
         summary["forced"] = forced
+        if scene.model == "plate":
+            members = plate_members(scene.disk, scene.plate.modes, scene.plate.shape)
+            summary["modes"], lines = modal_lines(s, fs, members, grid=tracks["t"], wobble=(tracks["t"], tracks["f_wobble_pred"]))
+            tracks.update(lines)
+            units.update(dict.fromkeys(lines, "Hz"))
     if natural:
         stick = stick_mask(s["thetadot"], sign_law=scene.friction.sign, width=scene.friction.width,
                            d1=scene.dissipation.d[0])
@@ -175,7 +185,7 @@ def measure(s, scene, fs, *, analyses=ANALYSES, solver=None, contact=None):
     if "rise_fit" in analyses:
         summary["rise_fit"] = fit_rise(tracks["t"], tracks["f_forced"], hz_err=tracks["f_forced_err"])
         summary.update(rate_rise_fits(s), end_of_rolling=end_of_rolling(s))
-    summary["units"] = {k: v for k, v in TRACK_UNITS.items() if k in tracks}
+    summary["units"] = {k: v for k, v in units.items() if k in tracks}
     if not summary["skipped"]:
         del summary["skipped"]
     return Analysis(summary=summary, tracks=tracks)

@@ -1,5 +1,5 @@
-"""The three renders of a run (:func:`render_physical`, :func:`render_pitch`,
-:func:`render_audification`) and the measures of a physical render.
+"""The renders of a run (:func:`render_physical`, :func:`render_pitch`,
+:func:`render_audification`, :func:`render_modal`) and the measures of a physical render.
 
 ``audio/physical.wav`` (kind ``physical``)
     The disk's own free-plate bending modes (:mod:`pipeline.physics.free_plate`) driven at the
@@ -37,6 +37,9 @@
     lowest forced frequency, or 0.5 Hz), faded in over ``settle_s``, played ``speed``
     times faster (default 16): every frequency in it times ``speed``, duration over
     ``speed``.
+``audio/modal.wav`` (kind ``modal``, the plate model only)
+    The simulated modal motion itself, in real time: each member's rate with the weight of
+    :func:`render_modal`; nothing is synthesized after the run.
 """
 import math
 
@@ -188,6 +191,31 @@ def render_audification(signals, fs, forced, settings):
     rate = fs * settings.speed
     n_out = int(round(t.size * settings.sample_rate / rate))
     return to_audio_rate(x, rate, settings.sample_rate, n_out), cut
+
+
+def render_modal(signals, fs, settings, members, mass):
+    """The plate model's own modal motion: ``sum_k sqrt(c_k / m) q_k'(t)``, real time; ``(y, extra)``.
+
+    Each member's rate (``w1dot`` for the first) weighted by its rms shape over the plate,
+    ``sqrt(c_k / m)`` (the squared weights sum the surface's mean-square normal velocity), faded
+    in over ``settle_s`` and brought to the audio rate band-limited. No radiation efficiency is
+    applied: every member is weighted as if it radiated alike, which overstates the n >= 1
+    members at low ka, where an n-pole's efficiency falls as (ka)^(2n + 2).
+    """
+    t = np.asarray(signals["t"], float)
+    x = np.zeros_like(t)
+    weights = {}
+    for k, member in enumerate(members):
+        name = "w1dot" if k == 0 else member.name + "dot"
+        weights[name] = math.sqrt(member.mass / mass)
+        rate = np.asarray(signals[name], float)
+        x += weights[name] * (rate - rate.mean())
+    x *= settle_ramp(t, settings.settle_s)
+    n_out = int(round(t.size * settings.sample_rate / fs))
+    extra = {"weights": weights, "weight_rule": "sqrt(c_k / m): each member's rms shape over the plate",
+             "excitation_band_hz": fs / 2,
+             "peak_velocity_m_s": float(np.max(np.abs(x))) if x.size else None}
+    return to_audio_rate(x, fs, settings.sample_rate, n_out), extra
 
 
 def physical_measures(y, sr, forced, settle_s):

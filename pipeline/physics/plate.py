@@ -35,13 +35,16 @@ is the mid-surface's edge, as in the paper); the rim's slope is kept in the cont
 exactly (the height is minimised, not linearised), but the model stops (``rim_contact``)
 where the deflection's curvature along the rim competes with the tilt's, ``h''(gamma*) <
 RIM_CURVATURE x R sin(theta)``: there the lowest point can jump along the rim.
+
+Friction (Eq. 11) under either sign law: the exact law's segments, stick included, as for the
+flexible model (:mod:`.switching`, which reads the plate's holding ratio, :func:`plate_holding_ratio`).
 """
 import math
 
 import numpy as np
 
 from .._numba_cache import kernel
-from .dynamics import dissipative_moment
+from .dynamics import dissipative_moment, friction_switch
 from .coordinates import knee_rate, knee_stretch
 from .kinematics import add, cross, dot, scale
 from .parameters import (
@@ -67,22 +70,27 @@ def member_slots(k):
 
 
 @kernel
-def rim_shape(p, k, gamma):
-    """Member ``k``'s f, df/dgamma and d2f/dgamma2 on the rim at material angle ``gamma`` (rad)."""
+def rim_shape(p, k, cos1, sin1):
+    """Member ``k``'s f, df/dgamma and d2f/dgamma2 on the rim at the material angle gamma whose
+    cosine and sine are ``cos1``, ``sin1`` (cos(n gamma), sin(n gamma) by the angle-addition
+    recurrence: no trigonometric call per member)."""
     base = N_PARAMS + MEMBER_FIELDS * k
     n, rim = p[base + NODAL_DIAMETERS], p[base + RIM]
-    c, s = math.cos(n * gamma), math.sin(n * gamma)
+    c, s = 1.0, 0.0
+    for _ in range(int(n)):
+        c, s = c * cos1 - s * sin1, s * cos1 + c * sin1
     if p[base + TRIG] == 1.0:
         c, s = s, -c
     return rim * c, -n * rim * s, -n * n * rim * c
 
 
 @kernel
-def rim_deflection(y, p, gamma):
-    """The rim's deflection w_rim, its slope and curvature along gamma at material angle ``gamma``, m."""
+def rim_deflection(y, p, cos1, sin1):
+    """The rim's deflection w_rim, its slope and curvature along gamma (m) at the material angle
+    whose cosine and sine are ``cos1``, ``sin1``."""
     w = slope = curvature = 0.0
     for k in range(int(p[MEMBERS])):
-        f, fg, fgg = rim_shape(p, k, gamma)
+        f, fg, fgg = rim_shape(p, k, cos1, sin1)
         q = y[member_slots(k)[0]]
         w += q * f
         slope += q * fg
@@ -92,19 +100,31 @@ def rim_deflection(y, p, gamma):
 
 @kernel
 def contact_angle(y, p):
-    """The lowest point of the deformed rim: its offset delta from the rigid gamma_p (rad), the
-    rim's deflection, slope and curvature there, and h''(gamma*) (m), by Newton's method."""
+    """The lowest point of the deformed rim, by Newton's method on the height h(delta) along the rim,
+    delta = gamma* - gamma_p the offset from the rigid disk's lowest point.
+
+    Newton runs on ``tan(delta / 2)``, in which sin and cos of delta, and so of gamma*, are
+    rational: no trigonometric call but psi's. Returns sin(delta), cos(delta), cos(gamma*),
+    sin(gamma*), the rim's deflection, slope and curvature there (m) and h''(gamma*) (m).
+    """
     r, st, ct = p[RADIUS], math.sin(y[THETA]), math.cos(y[THETA])
-    rigid = -0.5 * math.pi - y[PSI]
-    delta = 0.0
+    c0, s0 = -math.sin(y[PSI]), -math.cos(y[PSI])        # cos, sin of gamma_p = -pi/2 - psi
+    half = 0.0
     for _ in range(CONTACT_ITERATIONS):
-        _, slope, curvature = rim_deflection(y, p, rigid + delta)
-        step = (r * st * math.sin(delta) + ct * slope) / (r * st * math.cos(delta) + ct * curvature)
-        delta -= step
-        if abs(step) <= 1e-15:
+        u = 1.0 / (1.0 + half * half)
+        sd, cd = 2.0 * half * u, (1.0 - half * half) * u
+        _, slope, curvature = rim_deflection(y, p, c0 * cd - s0 * sd, s0 * cd + c0 * sd)
+        first, second = r * st * sd + ct * slope, r * st * cd + ct * curvature   # dh/ddelta, d2h/ddelta2
+        rate = 2.0 * u                                                            # ddelta / d half
+        step = first * rate / (second * rate * rate - 4.0 * first * half * u * u)
+        half -= step
+        if abs(step) <= 1e-8:  # converging quadratically: the step after would be ~1e-16
             break
-    w, slope, curvature = rim_deflection(y, p, rigid + delta)
-    return delta, w, slope, curvature, r * st * math.cos(delta) + ct * curvature
+    u = 1.0 / (1.0 + half * half)
+    sd, cd = 2.0 * half * u, (1.0 - half * half) * u
+    cos1, sin1 = c0 * cd - s0 * sd, s0 * cd + c0 * sd
+    w, slope, curvature = rim_deflection(y, p, cos1, sin1)
+    return sd, cd, cos1, sin1, w, slope, curvature, r * st * cd + ct * curvature
 
 
 @kernel
@@ -184,8 +204,8 @@ def plate_dynamics_at(y, thetadot, p):
         Power dissipated by the moments and the modal damping, W.
     hold : float
         Exact law, theta' sticking: the moment about a1 that holds it over d1 (else 0).
-    modal : tuple of 4 floats
-        gamma* (rad), |omega x n|^2 (1/s^2), n.F (N) and n.(r1'' + g e_z) (m/s^2): what
+    modal : tuple of 5 floats
+        cos and sin of gamma*, |omega x n|^2 (1/s^2), n.F (N) and n.(r1'' + g e_z) (m/s^2): what
         :func:`modal_acceleration` reads.
     curvature : float
         h''(gamma*), m: the height's curvature along the rim at the contact.
@@ -199,16 +219,14 @@ def plate_dynamics_at(y, thetadot, p):
     spin2 = dot(om_n, om_n)
     x0 = add((0.0, dphi * dth, 0.0), scale(dpsi, om_n))     # omega' at zero accelerations
 
-    delta, w, slope, _, curvature = contact_angle(y, p)
-    gamma = -0.5 * math.pi - y[PSI] + delta
-    sd, cd = math.sin(delta), math.cos(delta)
+    sd, cd, cos1, sin1, w, slope, _, curvature = contact_angle(y, p)
     rho = (r * sd, -r * cd * ct - w * st, -r * cd * st + w * ct)
     tau = (r * cd, r * sd * ct - slope * st, r * sd * st + slope * ct)
     wdot = slope_rate = s = sdot = q2 = g2 = kappa = mu = nu = zeta = xi = damping = 0.0
     for k in range(int(p[MEMBERS])):
         base = N_PARAMS + MEMBER_FIELDS * k
         a, c, beta = p[base + FIRST_MOMENT], p[base + MODAL_MASS], p[base + MODAL_DAMPING]
-        f, fg, _ = rim_shape(p, k, gamma)
+        f, fg, _ = rim_shape(p, k, cos1, sin1)
         iq, idq = member_slots(k)
         q, dq = y[iq], y[idq]
         rest = (p[base + MODAL_STIFFNESS] - c * spin2) * q + beta * dq
@@ -236,12 +254,18 @@ def plate_dynamics_at(y, thetadot, p):
     contact = (rho, tau, h1)
     modal = (s, sdot, q2, g2, kappa, mu, nu, zeta, xi, spin2)
     moment = (s1, s2, s3, lever, om1, om2)
-    b, _, _, _ = balance((0.0, 0.0, 0.0), stick, frame, contact, modal, moment)
-    c0 = add(balance((1.0, 0.0, 0.0), stick, frame, contact, modal, moment)[0], scale(-1.0, b))
-    c1 = add(balance((0.0, 1.0, 0.0), stick, frame, contact, modal, moment)[0], scale(-1.0, b))
-    c2 = add(balance((0.0, 0.0, 1.0), stick, frame, contact, modal, moment)[0], scale(-1.0, b))
-    z = solve3(c0, c1, c2, scale(-1.0, b))
-    _, force, along, normal = balance(z, stick, frame, contact, modal, moment)
+    # Everything is affine in z: its values at z = 0 and the unit vectors give the solution and,
+    # combined with its weights, the force and the two scalars there.
+    b, f0, a0, n0 = balance((0.0, 0.0, 0.0), stick, frame, contact, modal, moment)
+    r1, f1, a1, n1 = balance((1.0, 0.0, 0.0), stick, frame, contact, modal, moment)
+    r2, f2, a2, n2 = balance((0.0, 1.0, 0.0), stick, frame, contact, modal, moment)
+    r3, f3, a3, n3 = balance((0.0, 0.0, 1.0), stick, frame, contact, modal, moment)
+    minus_b = scale(-1.0, b)
+    z = solve3(add(r1, minus_b), add(r2, minus_b), add(r3, minus_b), minus_b)
+    rest = 1.0 - z[0] - z[1] - z[2]
+    force = add(add(scale(rest, f0), scale(z[0], f1)), add(scale(z[1], f2), scale(z[2], f3)))
+    along = rest * a0 + z[0] * a1 + z[1] * a2 + z[2] * a3
+    normal = rest * n0 + z[0] * n1 + z[1] * n2 + z[2] * n3
 
     power = s1 * om1 + s2 * om2 + s3 * om3 + lever * force[2] * (om1 * om1 + om2 * om2) + damping
     hold = z[1] / p[D1] if stick else 0.0
@@ -250,18 +274,24 @@ def plate_dynamics_at(y, thetadot, p):
     sphi, cphi = math.sin(y[PHI]), math.cos(y[PHI])
     velocity = (cphi * v[0] - sphi * v[1], sphi * v[0] + cphi * v[1], v[2])
     force = (cphi * force[0] - sphi * force[1], sphi * force[0] + cphi * force[1], force[2])
-    return udot, velocity, force, power, hold, (gamma, spin2, normal, along), curvature
+    return udot, velocity, force, power, hold, (cos1, sin1, spin2, normal, along), curvature
+
+
+@kernel
+def plate_holding_ratio(y, p):
+    """Exact friction law, theta' sticking: the d1 moment needed to hold it, over d1 (0 otherwise)."""
+    return plate_dynamics(y, p)[4]
 
 
 @kernel
 def modal_acceleration(y, p, k, modal):
     """q_k'' of member ``k`` (m/s^2 for a free mode's rim amplitude), from :func:`plate_dynamics_at`'s ``modal``."""
-    gamma, spin2, normal, along = modal
+    cos1, sin1, spin2, normal, along = modal
     base = N_PARAMS + MEMBER_FIELDS * k
     c = p[base + MODAL_MASS]
     iq, idq = member_slots(k)
     rest = (p[base + MODAL_STIFFNESS] - c * spin2) * y[iq] + p[base + MODAL_DAMPING] * y[idq]
-    return (rim_shape(p, k, gamma)[0] * normal - p[base + FIRST_MOMENT] * along - rest) / c
+    return (rim_shape(p, k, cos1, sin1)[0] * normal - p[base + FIRST_MOMENT] * along - rest) / c
 
 
 @kernel
@@ -285,18 +315,23 @@ def plate_rhs(t, y, p, dydt):
         dydt[idq] = modal_acceleration(y, p, k, modal)
 
 
-#: The plate model's events: all three end the run.
-PLATE_EVENT_NAMES = ("theta_min", "liftoff", "rim_contact")
+#: The plate model's events: the first three end the run, the others a segment of the exact
+#: friction law (:func:`pipeline.physics.dynamics.friction_switch`).
+PLATE_EVENT_NAMES = ("theta_min", "liftoff", "rim_contact", "switch_theta", "switch_a2", "switch_a3")
+PLATE_STOP_EVENTS = 3
 
 
 @kernel
 def plate_events(t, y, dydt, p, g):
     """``g[0] = theta - theta_min`` (rad), ``g[1] = Fz`` (N), ``g[2] = h''(gamma*) / (R sin theta)
-    - RIM_CURVATURE``: the stops of the plate model (each when it falls to <= 0)."""
-    _, _, force, _, _, _, curvature = plate_dynamics_at(y, dydt[THETA], p)
+    - RIM_CURVATURE``: the stops of the plate model (each when it falls to <= 0); ``g[3..5]`` the
+    exact friction law's switches, as :func:`pipeline.physics.dynamics.events`' ``g[2..4]``."""
+    _, _, force, _, hold, _, curvature = plate_dynamics_at(y, dydt[THETA], p)
     g[0] = y[THETA] - p[THETA_MIN]
     g[1] = force[2]
     g[2] = curvature / (p[RADIUS] * math.sin(y[THETA])) - RIM_CURVATURE
+    for i in range(3):
+        g[PLATE_STOP_EVENTS + i] = friction_switch(y, p, i, hold)
 
 
 @kernel
@@ -306,16 +341,15 @@ def plate_energy(y, p):
     st, ct = math.sin(y[THETA]), math.cos(y[THETA])
     n = (0.0, -st, ct)
     om = (y[THETADOT], -y[PSIDOT] * st, y[PHIDOT] + y[PSIDOT] * ct)
-    delta, w, _, _, _ = contact_angle(y, p)
-    gamma = -0.5 * math.pi - y[PSI] + delta
-    rho = (r * math.sin(delta), -r * math.cos(delta) * ct - w * st, -r * math.cos(delta) * st + w * ct)
+    sd, cd, cos1, sin1, w, _, _, _ = contact_angle(y, p)
+    rho = (r * sd, -r * cd * ct - w * st, -r * cd * st + w * ct)
     wdot = s = sdot = q2 = modal_kinetic = elastic = 0.0
     for k in range(int(p[MEMBERS])):
         base = N_PARAMS + MEMBER_FIELDS * k
         a, c = p[base + FIRST_MOMENT], p[base + MODAL_MASS]
         iq, idq = member_slots(k)
         q, dq = y[iq], y[idq]
-        wdot += rim_shape(p, k, gamma)[0] * dq
+        wdot += rim_shape(p, k, cos1, sin1)[0] * dq
         s += a * q
         sdot += a * dq
         q2 += c * q * q

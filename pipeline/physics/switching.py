@@ -9,16 +9,22 @@ to 0 when it sticks) in place.
 import math
 
 from .coordinates import knee_rate, to_physical
-from .dynamics import CATCH_WIDTHS, dynamics_at, holding_ratio, mechanical_energy
+from .dynamics import CATCH_WIDTHS, dynamics_at, holding_ratio as disk_holding_ratio, mechanical_energy
 from .friction import EXACT
 from .parameters import (
-    CONTACT, COULOMB, D1, DISSIPATED, EXACT_STICK, MU, PASSING, PHIDOT, PSIDOT, SIGN_LAW, SLIP1, SLIP_WIDTH, SLIP_X,
-    SLIP_Y, STICK1, STUCK, THETA, THETADOT,
+    CONTACT, COULOMB, D1, DISSIPATED, EXACT_STICK, MODEL, MU, PASSING, PHIDOT, PLATE, PSIDOT, SIGN_LAW, SLIP1,
+    SLIP_WIDTH, SLIP_X, SLIP_Y, STICK1, STUCK, THETA, THETADOT,
 )
+from .plate import plate_holding_ratio
 
 #: Friction terms of Eq. (11) the switches number 0-2; Coulomb contact's switches follow
 #: (:func:`pipeline.physics.dynamics.contact_switch`).
 FRICTION_TERMS = 3
+
+
+def holding_ratio(y, p):
+    """The d1 moment that holds a sticking theta' over d1, of the disk or the plate model."""
+    return plate_holding_ratio(y, p) if p[MODEL] == PLATE else disk_holding_ratio(y, p)
 
 
 def _rates(y):

@@ -85,6 +85,12 @@ STEEL_ROLLING_LEVER_M = 5e-4
 #: Scene keys in which the reference's sliding twin may differ from it: the contact law, and what the
 #: later stages read (the motion is the same until the contact slides).
 CONTACT_TWIN_KEYS = ("contact", "analysis", "audio")
+#: ...and the reference with the plate's own modes, the same but for these keys (and its sign law:
+#: the plate model runs the exact one at a fourteenth of the smooth law's cost).
+PLATE_TWIN_KEYS = ("model", "plate", "friction", "analysis", "audio")
+#: A sweep line is locked to n psi' when its median over |psi'|/2pi lies within this share of n
+#: and n sits inside its 5-95 % range.
+LOCK_TOLERANCE = 0.01
 #: Slipping "ends the motion abruptly" when it brings the stop forward by at least this share of the run.
 ABRUPT_MIN = 0.01
 
@@ -193,10 +199,17 @@ def identify_scenes(runs):
                  and all(path.split(".")[0] in CONTACT_TWIN_KEYS
                          for path in material_difference(scenes[reference], scenes[n]))]
         sliding = twins[0] if twins else None
+    plate = None
+    if reference is not None:  # the reference with the plate's own modes: the motion the same but for the model
+        twins = [n for n in scenes if model_used(runs[n]["run"]) == "plate"
+                 and all(path.split(".")[0] in PLATE_TWIN_KEYS
+                         for path in material_difference(scenes[reference], scenes[n]))]
+        plate = twins[0] if twins else None
     return {
         "reference": reference,
         "softer": softer,
         "sliding": sliding,
+        "plate": plate,
         "nonsteady": pick("nonsteady", (n for n in lossy if scenes[n]["initial"]["kind"] == "axis_spin")),
         "conservative": pick("conservative", (n for n in flexible if not _dissipative(scenes[n])
                                               and scenes[n]["initial"]["kind"] == "pseudosteady")),
@@ -531,6 +544,64 @@ def _claim_psidot(ctx):
         why += (f"; it is the wobble ({_g(wobble)} of the model's linearized wobble)." if wobble is not None
                 else ".")
     return row.done(verdict, why)
+
+
+def _claim_psidot_rim(ctx):
+    row = _Row("4b", "With the plate's own rim modes in the model (the paper's future work), a line locked to psi' "
+               "appears: the contact load sweeps through the material at -psi' and drives the modes with nodal "
+               "diameters.", "Sec. IV (future work)", [ctx.roles["reference"], ctx.roles["plate"]])
+    twin = ctx.entry("plate")
+    if ctx.roles["reference"] is None:
+        return row.done(None, f"Not measured: {_no_scene('reference')}; no verdict.")
+    if twin is None:
+        return row.done(UNTESTABLE, "No scene runs the reference with model plate: in the one-mode model psi is "
+                                    "cyclic and the mode axisymmetric, so no line can follow psi' (4).")
+    modes = (twin.get("analysis") or {}).get("modes") or []
+    wobble = next((m["lines"]["wobble"] for m in modes if m["name"] == "w1"), {})
+    fz_wobble = row.put("Fz_wobble_amplitude_N", wobble.get("Fz_amplitude_median"), "N")
+    locked = []
+    for member in modes:
+        sweep = member["lines"].get("sweep")
+        if not sweep or sweep.get("ratio_psidot_median") is None:
+            continue
+        n, key = member["mode"][0], member["name"]
+        ratio = row.put(f"{key}_sweep_over_psidot", sweep["ratio_psidot_median"])
+        low, high = sweep["ratio_psidot_p5"], sweep["ratio_psidot_p95"]
+        row.put(f"{key}_sweep_over_psidot_p5", low)
+        row.put(f"{key}_sweep_over_psidot_p95", high)
+        row.put(f"{key}_sweep_over_phidot", sweep.get("ratio_phidot_median"))
+        early = (sweep.get("ratio_vs_theta") or [{}])[0]
+        row.put(f"{key}_earliest_theta_deg", early.get("theta_deg"), "deg", optional=True)
+        row.put(f"{key}_earliest_over_psidot", early.get("ratio_psidot"), optional=True)
+        row.put(f"{key}_earliest_over_psidot_err", early.get("ratio_psidot_err"), optional=True)
+        row.put(f"{key}_earliest_over_phidot", early.get("ratio_phidot"), optional=True)
+        row.put(f"{key}_earliest_over_phidot_err", early.get("ratio_phidot_err"), optional=True)
+        row.put(f"{key}_amplitude_m", sweep.get("amplitude_median"), "m")
+        fz = row.put(f"{key}_Fz_amplitude_N", sweep.get("Fz_amplitude_median"), "N")
+        if abs(ratio - n) <= LOCK_TOLERANCE * n and low <= n <= high:
+            locked.append((member, n, fz))
+    lacking = row.lacking(["Fz_wobble_amplitude_N"], "needs the plate twin's modes analysis")
+    if lacking:
+        return lacking
+    if not locked:
+        return row.done(FAILS, "No member's sweep line follows n |psi'|/2pi within "
+                               f"{100 * LOCK_TOLERANCE:g} % with n inside its 5-95 % range.")
+    member, n, fz = locked[0]
+    key = member["name"]
+    share = row.put("Fz_sweep_over_wobble", _ratio(fz, fz_wobble))
+    early = (member["lines"]["sweep"].get("ratio_vs_theta") or [{}])[0]
+    apart = ""
+    if early.get("ratio_phidot") is not None:
+        apart = (f"; at theta = {_g(early['theta_deg'])} deg it is {_g(early['ratio_psidot'], 4)} +- "
+                 f"{_g(early['ratio_psidot_err'], 2)} x |psi'| against {_g(early['ratio_phidot'], 4)} +- "
+                 f"{_g(early['ratio_phidot_err'], 2)} x |phi'|, so psi', not phi', sets it")
+    return row.done(HOLDS, (
+        f"In {ctx.roles['plate']}, the ({member['mode'][0]},{member['mode'][1]}) members carry a line at "
+        f"{_g(row.numbers[f'{key}_sweep_over_psidot'], 5)} x |psi'|/2pi (5-95 %: "
+        f"{_g(row.numbers[f'{key}_sweep_over_psidot_p5'], 4)}-{_g(row.numbers[f'{key}_sweep_over_psidot_p95'], 4)}): "
+        f"{n} psi', the load's sweep{apart}. It reaches Fz at {_g(100 * share, 2)} % of the wobble line's amplitude "
+        f"({_g(fz, 3)} N against {_g(fz_wobble, 3)} N); the dominant line of w1 and Fz stays the wobble, so the "
+        "paper's reading of its forced frequency as psi' (4) still does not hold."))
 
 
 def _nutation_ratio(tracks):
@@ -943,6 +1014,7 @@ def _structural_facts(ctx):
             "scene": [s for s in (ctx.roles["reference"], ctx.roles["conservative"]) if s]}
 
 
-_CLAIMS = (_claim_vibrations, _claim_two_frequencies, _claim_rise, _claim_psidot, _claim_natural_weak,
+_CLAIMS = (_claim_vibrations, _claim_two_frequencies, _claim_rise, _claim_psidot, _claim_psidot_rim,
+           _claim_natural_weak,
            _claim_forces, _claim_friction_grows, _claim_slip_ends, _claim_circle, _claim_material,
            _claim_nonsteady, _claim_liftoff)

@@ -415,15 +415,10 @@ class Scene(Block):
 
     @model_validator(mode="after")
     def _plate_model(self) -> Scene:
-        """The plate model rolls (no Coulomb contact) under the smooth sign law (no exact switching yet)."""
-        if self.model != "plate":
-            return self
-        if self.contact.law != "rolling":
+        """The plate model rolls (no Coulomb contact)."""
+        if self.model == "plate" and self.contact.law != "rolling":
             raise invalid(f"is {self.contact.law!r}, but model plate rolls", path="contact.law",
                           fix="set contact.law: rolling, or model: flexible for Coulomb contact")
-        if self.friction.sign != "smooth":
-            raise invalid(f"is {self.friction.sign!r}, but model plate integrates the smooth law only",
-                          path="friction.sign", fix="set friction.sign: smooth (with its width), or model: flexible")
         return self
 
     @model_validator(mode="after")
@@ -445,7 +440,8 @@ class Scene(Block):
             analyses = requested_analyses(self)
         except SceneError:  # a bad analysis list is refused by its own stage, in its own words
             return self
-        for section, name, lacking in missing_reads(store, analyses, requested_kinds(self.audio)):
+        modes = self.plate.modes if self.model == "plate" else None
+        for section, name, lacking in missing_reads(store, analyses, requested_kinds(self.audio), modes):
             raise invalid(f"lacks {', '.join(lacking)}, which {section} {name} reads",
                           fix=f"add {', '.join(lacking)} to solver.store, or drop {name} from {section}",
                           path="solver.store")

@@ -21,8 +21,9 @@ ANALYSIS_READS = {
     "rise_fit": ("theta", "phidot", "psidot"),
 }
 #: What each render reads besides ``t`` and the analysis' tracks (:mod:`pipeline.audio.renders`),
-#: in the order the renders are made.
-AUDIO_READS = {"physical": ("Fz",), "pitch": (), "audification": ("w1",)}
+#: in the order the renders are made (``modal``, the plate model's, also every member's rate:
+#: :func:`missing_reads`).
+AUDIO_READS = {"physical": ("Fz",), "pitch": (), "audification": ("w1",), "modal": ("w1dot",)}
 #: The renders (``audio.kinds``), and those made when the scene names none.
 KINDS, DEFAULT_KINDS = tuple(AUDIO_READS), ("physical", "pitch")
 
@@ -43,7 +44,7 @@ def requested_kinds(audio):
     return tuple(kind for kind in KINDS if kind in kinds)
 
 
-def missing_reads(stored, analyses, kinds):
+def missing_reads(stored, analyses, kinds, modes=None):
     """What the stored signals lack for each requested reader.
 
     Parameters
@@ -54,6 +55,8 @@ def missing_reads(stored, analyses, kinds):
         Requested analyses (keys of :data:`ANALYSIS_READS`).
     kinds : iterable of str
         Requested renders (keys of :data:`AUDIO_READS`).
+    modes : list of (n, s), optional
+        The plate model's modes, whose members' rates the ``modal`` render reads too.
 
     Returns
     -------
@@ -63,7 +66,8 @@ def missing_reads(stored, analyses, kinds):
         empty when every reader has what it reads.
     """
     readers = [("analysis", name, ANALYSIS_READS[name]) for name in analyses]
-    readers += [("audio.kinds", kind, AUDIO_READS[kind]) for kind in kinds]
+    rates = tuple(name + "dot" for name in member_names(modes)[1:]) if modes else ()
+    readers += [("audio.kinds", kind, AUDIO_READS[kind] + (rates if kind == "modal" else ())) for kind in kinds]
     missing = []
     for section, name, reads in readers:
         lacking = tuple(signal for signal in reads if signal not in stored)

@@ -14,7 +14,7 @@ from ..io import OutputError, read_json
 #: The scene keys each stage reads; ``dvc.yaml`` lists the same under each stage's params,
 #: so changing an audio setting reruns render and report and nothing upstream.
 STAGE_KEYS = {
-    "simulate": ("model", "disk", "g", "dissipation", "initial", "t_end", "friction", "contact", "solver"),
+    "simulate": ("model", "disk", "g", "dissipation", "initial", "t_end", "friction", "contact", "solver", "plate"),
     "analyze": ("mu", "analysis"),
     "render": ("audio",),
 }

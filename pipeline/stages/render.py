@@ -2,8 +2,8 @@
 
 ``run_render(DIR)`` reads ``DIR/run.json``, ``DIR/trajectory.npz``, ``DIR/analysis.json``
 and ``DIR/analysis.npz`` and writes, as the scene's ``audio:`` settings ask,
-``audio/physical.wav``, ``audio/pitch.wav`` and, when listed, ``audio/audification.wav``
-(what each holds: :mod:`pipeline.audio.renders`).
+``audio/physical.wav``, ``audio/pitch.wav`` and, when listed, ``audio/audification.wav`` and
+(the plate model) ``audio/modal.wav`` (what each holds: :mod:`pipeline.audio.renders`).
 
 Every file: ``sample_rate`` 48000 (or 44100), 24-bit PCM (or 32-bit float), mean removed,
 10 ms raised-cosine fades, peak-normalised to -1 dBFS. ``audio.json`` lists the files
@@ -29,8 +29,10 @@ import numpy as np
 
 from ..audio import check as audio_check
 from ..audio.renders import (AUDIBLE_HZ, HARMONICS, default_transpose, forced_track, held, intended_grid,
-                             physical_measures, plate_modes, render_audification, render_physical, render_pitch)
+                             physical_measures, plate_modes, render_audification, render_modal, render_physical,
+                             render_pitch)
 from ..audio.settings import KINDS, audio_settings, settled
+from ..physics.modes import plate_members
 from ..audio.wav import FADE_S, PEAK_DBFS, finish, write_wav
 from ..io import folder_lock, write_json
 from ..scene import SceneError
@@ -109,6 +111,8 @@ def _render(run_dir, scene, progress):
                              "nothing to hear")
         elif kind == "pitch" and forced is None:
             skipped[kind] = "the analysis has no forced-frequency track (analysis 'forced' not run or no frames)"
+        elif kind == "modal" and scene_obj.model != "plate":
+            skipped[kind] = f"model {scene_obj.model} has no plate members to hear (model plate only)"
         else:
             plans.append(kind)
     modes, plate_info = plate_modes(scene["disk"], natural_hz, settings.modes)
@@ -135,12 +139,15 @@ def _render(run_dir, scene, progress):
 
     prepare_output_dir(out_dir / AUDIO_DIR)
     kept = sum(m["hz"] < 0.45 * sr for m in modes)
-    total = sum({"physical": kept + 2, "pitch": 2, "audification": 2}[k] for k in plans)
+    total = sum({"physical": kept + 2, "pitch": 2, "audification": 2, "modal": 2}[k] for k in plans)
     steps = _Steps(total, progress)
     staged = {kind: out_dir / AUDIO_DIR / f".tmp-render-{kind}.wav" for kind in plans}
     try:
+        members = (plate_members(scene_obj.disk, scene_obj.plate.modes, scene_obj.plate.shape)
+                   if scene_obj.model == "plate" else ())
         entries = [_render_file(kind, staged[kind], signals, fs, tracks, forced, modes, settings,
-                                (factor, factor_rule), sim_duration, steps) for kind in plans]
+                                (factor, factor_rule), sim_duration, steps,
+                                members=members, mass=scene_obj.disk.mass) for kind in plans]
         result = {
             "scene": scene_obj.name, "input_digest": render_digest(scene_obj, summary),
             "trajectory_digest": summary.get("trajectory_digest"),
@@ -167,10 +174,12 @@ def _render(run_dir, scene, progress):
     return result
 
 
-def _render_file(kind, path, signals, fs, tracks, forced, modes, settings, pitch_factor, sim_duration, steps):
+def _render_file(kind, path, signals, fs, tracks, forced, modes, settings, pitch_factor, sim_duration, steps, *,
+                 members, mass):
     """Write the ``kind`` file of the render to ``path`` and measure it; its ``audio.json`` entry.
 
-    ``pitch_factor``: the pitch render's ``(factor, the rule that chose it)``."""
+    ``pitch_factor``: the pitch render's ``(factor, the rule that chose it)``; ``members`` and
+    ``mass`` (kg): the plate model's members and the disk's mass (the modal render's weights)."""
     sr = settings.sample_rate
     entry = {"path": FILENAMES[kind], "kind": kind}
     if kind == "physical":
@@ -194,6 +203,10 @@ def _render_file(kind, path, signals, fs, tracks, forced, modes, settings, pitch
                      factor_rule=factor_rule,
                      harmonics=HARMONICS, loudness=settings.loudness,
                      intended_t=grid, intended_hz=hz, intended_meaning="fundamental = factor x f_forced")
+    elif kind == "modal":
+        y, extra = render_modal(signals, fs, settings, members, mass)
+        entry.update(factor=1.0, time_base="simulated time (real time)",
+                     mapping="none (factor 1): the simulated modal rates, weighted, real time", **extra)
     else:
         y, cut = render_audification(signals, fs, forced, settings)
         entry.update(factor=settings.speed, time_base=f"simulated time / {settings.speed:g}",

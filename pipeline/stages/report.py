@@ -73,6 +73,10 @@ def planned_figures(run_dir):
                                         "predictions and the rim-held, rolling and free references"))
         if "contact" in summary:
             plan.append(("contact.png", "friction needed for rolling against mu, slip onset, normal force"))
+        for member in summary.get("modes", [])[1:]:  # the plate model's members beyond w1 (drawn above)
+            n, s_ = member["mode"]
+            plan.append((f"member_{member['name']}.png", f"spectrogram of the ({n},{s_}) {member['member']} member "
+                                                         f"{member['name']} with {n}|psi'|/2pi and its measured lines"))
     audio = read_audio_record(run_dir) or {}
     for entry in audio.get("files", []):
         stem = Path(entry["path"]).stem
@@ -80,7 +84,15 @@ def planned_figures(run_dir):
     stored = record.get("stored")
     if stored is None:  # a run.json that does not say (written by hand): every signal is there
         return plan
-    return [(name, caption) for name, caption in plan if all(signal in stored for signal in FIGURE_READS.get(name, ()))]
+    return [(name, caption) for name, caption in plan if all(signal in stored for signal in figure_reads(name))]
+
+
+def figure_reads(name):
+    """The trajectory's signals figure ``name`` reads besides ``t`` (:data:`FIGURE_READS`; a plate
+    member's spectrogram, ``member_<signal>.png``, reads its member and psi')."""
+    if name.startswith("member_"):
+        return (name[len("member_"):-len(".png")], "psidot")
+    return FIGURE_READS.get(name, ())
 
 
 def _draw(name, s, record, tracks, summary, run_dir):
@@ -124,6 +136,15 @@ def _draw(name, s, record, tracks, summary, run_dir):
         signal_name = name[len("spectrogram_"):-len(".png")]
         return figures.spectrogram(s[signal_name], fs, title=f"{label}: {signal_name}", fmax=fmax,
                                    overlays=overlays, zoom_hz=zoom)
+    if name.startswith("member_"):
+        member = next(m for m in summary["modes"] if f"member_{m['name']}.png" == name)
+        n = member["mode"][0]
+        lines = [(t, n * psidot_hz, f"{n}|psi'|/2pi", "r-")] + [
+            (tracks["t"], tracks[f"f_{member['name']}_{kind}"], f"{kind} (measured)", style)
+            for kind, style in (("wobble", "w."), ("sweep", "y.")) if f"f_{member['name']}_{kind}" in tracks]
+        top = max(1.5 * (member["natural_hz"] or member["free_hz"]), 2 * n * zoom)
+        return figures.spectrogram(s[member["name"]], fs, title=f"{label}: {member['name']}", fmax=min(fs / 2, top),
+                                   overlays=lines, zoom_hz=max(n, 1) * zoom)
     if name == "ratio.png":
         pairs = [("forced / (|psi'|/2pi)", tracks["f_forced"] / tracks["psidot_hz"]),
                  ("forced / (|phi'|/2pi)", tracks["f_forced"] / tracks["phidot_hz"]),
