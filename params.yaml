@@ -89,7 +89,7 @@ scenes:
     contact: {law: rolling, mu: null, width: 1e-6, stick: exact, mu_kinetic: null}
     solver: {rtol: 1e-10, fs: null, theta_min_deg: 1.0, max_steps: 20000000, method: auto, max_memory_mb: 4096,
              precision: float64, store: null}
-    plate: {modes: [[0, 1], [2, 0]], shape: free}
+    plate: {modes: [[0, 1], [2, 0]], shape: free, loss_factor: null}
     mu: [0.2, 0.3, 0.5]
     analysis: [forced, contact, rise_fit]
     audio: {kinds: [modal, physical, pitch]}

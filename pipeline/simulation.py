@@ -104,12 +104,16 @@ class Trajectory:
         ``dissipated``, the work done so far by friction and damping (J), ``slip_x, slip_y``, the
         velocity of the material point at P (m/s; 0 under the rolling law). For the
         ``quasistatic`` and ``rigid`` models w1 is an output (its static equilibrium, or 0),
-        ``w1dot`` its finite-difference rate, and ``energy`` the rigid disk's.
+        ``w1dot`` its finite-difference rate, and ``energy`` the rigid disk's. For the ``plate``
+        model w1 is its first member's coordinate, the others follow by name
+        (:func:`pipeline.physics.modes.member_name`, m, and ``...dot``, m/s), and z1 the centre's
+        height over the deformed rim's lowest point.
     fs : float
         Sample rate, Hz; sample k is at t = k / fs.
     stop_reason : str
         ``t_end``, ``theta_min``, ``liftoff``, ``step_size_collapse``, ``nonfinite_state``,
-        ``max_steps``, ``friction_chatter`` or ``constraint_residual`` (a sample beyond
+        ``max_steps``, ``friction_chatter``, ``rim_contact`` (the plate model:
+        :mod:`pipeline.physics.plate`) or ``constraint_residual`` (a sample beyond
         :data:`CONSTRAINT_BOUND`).
     t_stop : float
         Time at which the integration ended, s.

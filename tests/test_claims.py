@@ -270,10 +270,11 @@ def test_slipping_is_untestable_without_a_sliding_twin():
 def _plate_twin(sweep_ratio, p5, p95):
     """The reference with model plate whose (2,0) members carry a sweep line at ``sweep_ratio`` x |psi'|."""
     sweep = {"ratio_psidot_median": sweep_ratio, "ratio_psidot_p5": p5, "ratio_psidot_p95": p95,
-             "ratio_phidot_median": 2.005, "amplitude_median": 4.9e-4, "Fz_amplitude_median": 0.6,
+             "ratio_phidot_median": 2.005, "amplitude_median": 4.9e-4, "Fz_amplitude_median": 0.6, "forced_hz_median": 7.07,
              "ratio_vs_theta": [{"theta_deg": 18.0, "ratio_psidot": 1.998, "ratio_psidot_err": 0.011,
                                  "ratio_phidot": 1.910, "ratio_phidot_err": 0.021, "frames": 10}]}
-    modes = [{"name": "w1", "mode": [0, 1], "member": "cos", "lines": {"wobble": {"Fz_amplitude_median": 12.7}}},
+    wobble = {"Fz_amplitude_median": 12.7, "forced_hz_median": 2.67, "amplitude_median": 1.5e-6}
+    modes = [{"name": "w1", "mode": [0, 1], "member": "cos", "lines": {"wobble": wobble}},
              {"name": "q20c", "mode": [2, 0], "member": "cos", "lines": {"wobble": {}, "sweep": sweep}}]
     return entry({"model": "plate", "plate": {"modes": [[0, 1], [2, 0]], "shape": "free"}},
                  analysis={"forced": FORCED, "modes": modes})
@@ -289,7 +290,10 @@ def test_a_line_locked_to_psidot_with_rim_modes_needs_n_psidot_inside_its_range(
     assert r["verdict"] == verdict, r["why"]
     if verdict == C.HOLDS:
         assert r["numbers"]["Fz_sweep_over_wobble"] == pytest.approx(0.6 / 12.7)
-        assert "psi', not phi'" in r["why"]
+        assert "psi', not phi'" in r["why"] and "below hearing" in r["why"]
+        # the modal render's weights sqrt(c_k / m): 11.52 kg for (2,0), 27.75 kg for (0,1) on this disk
+        assert r["numbers"]["modal_sound_sweep_over_wobble"] == pytest.approx(
+            7.07 * 4.9e-4 * np.sqrt(11.516) / (2.67 * 1.5e-6 * np.sqrt(27.754)), rel=1e-3)
 
 
 def test_rim_lines_are_untestable_without_a_plate_twin():

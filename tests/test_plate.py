@@ -22,8 +22,8 @@ LEISSA = {(2, 0): 5.358, (0, 1): 9.003, (3, 0): 12.439, (1, 1): 20.475, (4, 0): 
 
 
 def plate_scene(modes=((0, 1), (2, 0)), shape="free", **changes):
-    return scene_from_dict(paper_scene(model="plate", plate={"modes": [list(m) for m in modes], "shape": shape},
-                                       **changes), name="plate")
+    plate_block = {"modes": [list(m) for m in modes], "shape": shape, **changes.pop("plate", {})}
+    return scene_from_dict(paper_scene(model="plate", plate=plate_block, **changes), name="plate")
 
 
 def random_state(rng, n_members, *, deflection):
@@ -183,4 +183,29 @@ def test_exact_law_plate_run_is_cheap_and_closes_its_budget():
     run = simulation.simulate(plate_scene(t_end=4.0, friction={"sign": "exact", "width": 1e-7}))
     assert run.stop_reason == "t_end" and run.stats["friction_segments"]["stick"] > 5
     assert run.stats["implicit_steps"] < 0.01 * run.stats["steps"]
+    assert run.checks["energy_budget_error"] < 1e-9
+
+
+def test_a_rim_deflection_that_competes_with_the_tilt_ends_the_run_by_name():
+    """A soft plate (E = 20 GPa) bends its rim as much as the tilt lifts it near 6 deg: the run stops
+    as rim_contact, its samples kept and its budget closed."""
+    scene = plate_scene(t_end=10.0, disk={"E": 20e9, "rho": 7860, "nu": 0.3, "R": 0.5, "c": 0.01},
+                        friction={"sign": "exact", "width": 1e-7}, solver={"theta_min_deg": 0.05})
+    run = simulation.simulate(scene)
+    assert run.stop_reason == "rim_contact"
+    assert 3.0 < run.t_stop < 10.0 and np.degrees(run.signals["theta"][-1]) > 1.0
+    assert run.signals["t"][-1] <= run.t_stop and run.checks["energy_budget_error"] < 1e-9
+
+
+def test_a_loss_factor_damps_each_member_at_its_own_frequency():
+    """plate.loss_factor eta: member k's damping is eta sqrt(K_k c_k), so that its free ring decays at
+    eta omega_k / 2 whatever its mass; the budget closes with it."""
+    scene = plate_scene(t_end=2.0, plate={"loss_factor": 0.05},
+                        friction={"sign": "exact", "width": 1e-7})
+    p = physics.parameter_vector(scene)
+    fields = p[P.N_PARAMS:].reshape(-1, P.MEMBER_FIELDS)
+    for member, row in zip(plate_members(scene.disk, scene.plate.modes, "free"), fields):
+        rate = row[P.MODAL_DAMPING] / (2 * row[P.MODAL_MASS])          # beta / 2c, 1/s
+        assert rate == pytest.approx(0.05 * 2 * np.pi * member.frequency_hz / 2, rel=1e-12)
+    run = simulation.simulate(scene)
     assert run.checks["energy_budget_error"] < 1e-9

@@ -55,7 +55,7 @@ def parameter_vector(scene):
     p[P.KNEE] = knee_offset(p[P.SIGN_LAW], p[P.SIGN_WIDTH], p[P.D1], p[P.GRAVITY], p[P.RADIUS])
     if scene.model == "plate":
         p = np.concatenate([p, member_vector(plate_members(scene.disk, scene.plate.modes, scene.plate.shape),
-                                             scene.dissipation.beta)])
+                                             scene.dissipation.beta, loss_factor=scene.plate.loss_factor)])
         p[P.MEMBERS] = (p.size - P.N_PARAMS) // P.MEMBER_FIELDS
     return p
 
@@ -66,11 +66,13 @@ def vector_members(p):
     return tuple(member_name(int(f[P.NODAL_DIAMETERS]), int(f[P.NODAL_CIRCLES]), TRIGS[int(f[P.TRIG])]) for f in fields)
 
 
-def member_vector(members, beta):
+def member_vector(members, beta, *, loss_factor=None):
     """The parameter vector's tail for the plate model's ``members`` (:mod:`.modes`), each damped
-    by ``beta`` (kg/s): :data:`pipeline.physics.parameters.MEMBER_FIELDS` entries per member."""
-    return np.array([(m.n, TRIGS.index(m.trig), m.rim, m.first_moment, m.mass, m.stiffness, beta, m.s)
-                     for m in members],
+    by ``beta`` (kg/s), or with a ``loss_factor`` eta by ``eta sqrt(K_k c_k)``:
+    :data:`pipeline.physics.parameters.MEMBER_FIELDS` entries per member."""
+    damping = [beta if loss_factor is None else loss_factor * np.sqrt(m.stiffness * m.mass) for m in members]
+    return np.array([(m.n, TRIGS.index(m.trig), m.rim, m.first_moment, m.mass, m.stiffness, b, m.s)
+                     for m, b in zip(members, damping)],
                     dtype=float).ravel()
 
 

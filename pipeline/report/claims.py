@@ -22,6 +22,7 @@ without any. Where several scenes fit a role, the one named after it (``pseudost
 ``nonsteady``, ``conservative``) wins, then the stiffest, then the longest run.
 """
 import math
+import types
 import warnings
 
 import numpy as np
@@ -30,6 +31,7 @@ from scipy import stats
 from ..analysis.frequencies import rigid_nutation_ratio
 from ..analysis.material import compare_material, material_difference, material_pairs
 from ..physics.kinematics import contact_path
+from ..physics.modes import plate_members
 from ..stages.common import model_used
 
 PAPER = "R. Villanueva and M. Epstein, Vibrations of Euler's disk, Phys. Rev. E 71, 066609 (2005)"
@@ -589,6 +591,10 @@ def _claim_psidot_rim(ctx):
     member, n, fz = locked[0]
     key = member["name"]
     share = row.put("Fz_sweep_over_wobble", _ratio(fz, fz_wobble))
+    heard = row.put("modal_sound_sweep_over_wobble", _modal_velocity_ratio(twin["run"]["scene"], modes, key),
+                    optional=True)
+    sweep_hz = row.put(f"{key}_sweep_hz_median", member["lines"]["sweep"].get("forced_hz_median"), "Hz",
+                       optional=True)
     early = (member["lines"]["sweep"].get("ratio_vs_theta") or [{}])[0]
     apart = ""
     if early.get("ratio_phidot") is not None:
@@ -600,8 +606,31 @@ def _claim_psidot_rim(ctx):
         f"{_g(row.numbers[f'{key}_sweep_over_psidot'], 5)} x |psi'|/2pi (5-95 %: "
         f"{_g(row.numbers[f'{key}_sweep_over_psidot_p5'], 4)}-{_g(row.numbers[f'{key}_sweep_over_psidot_p95'], 4)}): "
         f"{n} psi', the load's sweep{apart}. It reaches Fz at {_g(100 * share, 2)} % of the wobble line's amplitude "
-        f"({_g(fz, 3)} N against {_g(fz_wobble, 3)} N); the dominant line of w1 and Fz stays the wobble, so the "
-        "paper's reading of its forced frequency as psi' (4) still does not hold."))
+        f"({_g(fz, 3)} N against {_g(fz_wobble, 3)} N)"
+        + (f", and the modal sound (audio/modal.wav) at {_g(heard, 3)} x the wobble line's surface velocity, at "
+           f"{_g(sweep_hz, 3)} Hz (median){', below hearing' if sweep_hz < 20.0 else ''}"
+           if heard is not None and sweep_hz is not None else "")
+        + "; the dominant line of w1 and Fz stays the wobble, so the paper's reading of its forced frequency as "
+        "psi' (4) still does not hold."))
+
+
+def _modal_velocity_ratio(scene, modes, key):
+    """The modal render's velocity at member ``key``'s sweep line over the first member's at its wobble
+    line: 2 pi f x amplitude x sqrt(c_k / m) each (:func:`pipeline.audio.renders.render_modal`'s weights)."""
+    try:
+        members = plate_members(types.SimpleNamespace(**scene["disk"]), [tuple(m) for m in scene["plate"]["modes"]],
+                                scene["plate"]["shape"])
+    except (KeyError, TypeError, ValueError):
+        return None
+    weight = {("w1" if k == 0 else m.name): math.sqrt(m.mass) for k, m in enumerate(members)}
+    lines = {m["name"]: m["lines"] for m in modes}
+
+    def velocity(name, kind):
+        line = lines.get(name, {}).get(kind) or {}
+        f, a = line.get("forced_hz_median"), line.get("amplitude_median")
+        return None if f is None or a is None or name not in weight else 2 * math.pi * f * a * weight[name]
+
+    return _ratio(velocity(key, "sweep"), velocity("w1", "wobble"))
 
 
 def _nutation_ratio(tracks):

@@ -259,11 +259,15 @@ class Plate(Block):
     """The plate model's modes (``model: plate``): a list of (nodal diameters n, nodal circles s),
     each bringing one member (n = 0) or its cos and sin members (n >= 1), and their ``shape``:
     ``free`` (Kirchhoff free-plate modes) or ``paper`` (the paper's f = 1 - r^2/R^2, mode (0, 1)
-    only). :mod:`pipeline.physics.modes`."""
+    only), and their structural damping: ``dissipation.beta`` (kg/s) on every member, or with a
+    ``loss_factor`` eta, ``eta sqrt(K_k c_k)`` on member k (its free ring decays at eta omega_k / 2).
+    :mod:`pipeline.physics.modes`."""
 
     modes: tuple[tuple[Whole, Whole], ...] = field("give a list of [n, s] pairs (nodal diameters, nodal circles), "
                                                    "e.g. [[0, 1], [2, 0]]", ((0, 1), (2, 0)))
     shape: Literal[SHAPES] = field(f"choose one of {_choices(SHAPES)}", "free")
+    loss_factor: NonNegative | None = field("give a loss factor eta >= 0 (e.g. 0.002), or null to damp every member "
+                                            "with dissipation.beta", None, le=1.0, rule="in [0, 1]")
 
     @model_validator(mode="after")
     def _elastic(self) -> Plate:
