@@ -11,7 +11,7 @@ from ... import physics
 from ...analysis.measure import measure
 from ...physics.friction import DEFAULT_WIDTH as DEFAULT_SIGN_WIDTH
 from ...scene import SceneError, scene_from_dict
-from ...simulation import default_sample_rate, simulate
+from ...simulation import sample_rate, simulate
 from .scenes import finite_run, paper_scales, say_to
 
 
@@ -21,6 +21,8 @@ FUZZ_MAX_STEPS = 400_000
 
 
 ENERGY_CLOSURE_TOL = 1e-6       # an energy budget "closes" below this
+#: The plate model's mode lists a fuzz scene may draw.
+PLATE_MODES = ([[0, 1]], [[0, 1], [2, 0]], [[2, 0], [3, 0]], [[0, 1], [1, 1]])
 
 
 def _loguniform(rng, lo, hi):
@@ -36,8 +38,9 @@ def fuzz_scene(seed, index):
     (log-uniform, either sign); d = (u1 45, u2 4.5, u3 1.5) N m and beta = u 200 kg/s scaled
     by m g R and m of the disk over the paper's; t_end 0.5-3 s; P, phi, psi random; on half the
     scenes each, rolling resistance u 1e-3 R, an air layer of 1e-6-1e-3 Pa s (log-uniform, up to
-    50 times air's) and Coulomb contact with mu 0.1-1, drawn last so that the other draws stay
-    those of the earlier box.
+    50 times air's) and Coulomb contact with mu 0.1-1, and on half the rolling ones the plate
+    model (one of :data:`PLATE_MODES`, free shapes, the exact friction law), drawn last so that the
+    other draws stay those of the earlier box.
     """
     rng = np.random.default_rng([int(seed), int(index)])
     R = _loguniform(rng, 0.01, 1.0)
@@ -65,14 +68,17 @@ def fuzz_scene(seed, index):
     air = _loguniform(rng, 1e-6, 1e-3) if rng.uniform() < 0.5 else 0.0
     contact = ({"law": "coulomb", "mu": float(rng.uniform(0.1, 1.0))} if rng.uniform() < 0.5
                else {"law": "rolling"})
+    plated = rng.uniform() < 0.5 and contact["law"] == "rolling"
+    modes = PLATE_MODES[int(rng.integers(len(PLATE_MODES)))]
     return {
-        "model": "flexible",
+        "model": "plate" if plated else "flexible",
+        **({"plate": {"modes": modes}} if plated else {}),
         "disk": {"E": E, "rho": rho, "nu": nu, "R": R, "c": c},
         "g": 9.81,
         "dissipation": {"d": d, "beta": beta, "rolling_resistance": rolling, "air_viscosity": air},
         "initial": initial,
         "t_end": t_end,
-        "friction": {"sign": "smooth", "width": DEFAULT_SIGN_WIDTH},
+        "friction": {"sign": "exact" if plated else "smooth", "width": DEFAULT_SIGN_WIDTH},
         "contact": contact,
         "solver": {"rtol": 1e-10, "fs": None, "theta_min_deg": 1.0, "max_steps": FUZZ_MAX_STEPS},
     }
@@ -95,7 +101,7 @@ def run_fuzz_scene(data, name="fuzz", *, analyze=True):
         rec.update(outcome="rejected", error=str(err))
         return rec
     disk = scene.disk
-    fs = min(default_sample_rate(disk), FUZZ_FS_CAP)
+    fs = min(sample_rate(scene), FUZZ_FS_CAP)
     rec.update(R=disk.R, c=disk.c, E=disk.E, rho=disk.rho, nu=disk.nu, kind=scene.initial.kind,
                theta_deg=scene.initial.theta_deg, t_end=scene.t_end, fs=fs,
                natural_hz=physics.rolling_bending_hz(disk))
