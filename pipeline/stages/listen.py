@@ -114,6 +114,23 @@ def tone_end(recording, track, last, *, path, hop_s):
             "methods": {"heard_s": heard_s, "followed_s": followed_s, "level_s": level_s}}
 
 
+def with_bootstrap(fit, t, hz, hz_err):
+    """``fit`` (:func:`pipeline.analysis.rise.fit_rise`) with a block bootstrap of its residuals
+    (:func:`pipeline.analysis.bootstrap.bootstrap_rise`, as ``bootstrap``) and its ``n_err``,
+    ``t0_err`` the larger of the covariance's and the bootstrap's 1-sigma, with the spans' spread in
+    quadrature: a track's frames share their windows, and the covariance counts them as independent."""
+    from ..analysis.bootstrap import bootstrap_rise
+
+    boot = bootstrap_rise(t, hz, fit, hz_err=hz_err)
+    if boot is None:
+        return {**fit, "bootstrap": None}
+    out = {**fit, "bootstrap": boot}
+    for key, fit_key in (("n_err", "n_fit_err"), ("t0_err", "t0_fit_err")):
+        spread = np.sqrt(max(fit[key] ** 2 - fit[fit_key] ** 2, 0.0))
+        out[key] = float(np.hypot(max(fit[fit_key], boot[key]), spread))
+    return out
+
+
 def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
     """Track the whirr of the recording ``audio`` and fit its finite-time rise (no files written).
 
@@ -178,7 +195,7 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
     span = slice(found[0], found[1] + 1)
     t, f, f_err = track.t[span], track.f[span], track.f_err[span]
     finite = np.isfinite(f)  # f_start, f_end: the accepted stretch's, from the loop
-    fit = fit_rise(t, f, hz_err=f_err)
+    fit = with_bootstrap(fit_rise(t, f, hz_err=f_err), t, f, f_err)
     end = tone_end(recording, track, found[1], path=(coarse_t, coarse_f0), hop_s=settings["hop_s"])
     summary = {
         "audio": {"path": str(audio), "sample_rate": recording.file_sr, "channels": recording.channels,
