@@ -73,10 +73,11 @@ def test_the_known_exponent_end_and_finite_time_come_back(reference):
         assert within(n, err, N, sigmas=4.0) or abs(n - N) < 0.02
 
 
-@pytest.mark.parametrize("change", ["resampled", "stereo", "trimmed", "noisy", "very noisy", "float"])
+@pytest.mark.parametrize("change", ["resampled", "stereo", "trimmed", "noisy", "very noisy", "drowned", "float"])
 def test_the_same_recording_changed_gives_the_same_answers(change, tmp_path, reference):
-    """At 0 dB SNR the default windows hear the whirr; at -8 dB only the longer ones do."""
-    snr_db = {"noisy": 0.0, "very noisy": -8.0}.get(change, 20.0)
+    """At 0 dB SNR the default windows hear the whirr; at -8 dB only the longer ones do; at -20 dB
+    no frame does, but the chirp search over the whole file (analysis.chirp) does."""
+    snr_db = {"noisy": 0.0, "very noisy": -8.0, "drowned": -20.0}.get(change, 20.0)
     x, sr = whirr(snr_db=snr_db, seed=1 if snr_db < 20.0 else 0)
     shift = 0.0
     if change == "resampled":
@@ -90,7 +91,8 @@ def test_the_same_recording_changed_gives_the_same_answers(change, tmp_path, ref
                  subtype="FLOAT" if change == "float" else "PCM_24")
     summary = listen(path, fmin_hz=50.0)[0]
     fit, ref = summary["fit"], reference["fit"]
-    assert summary["settings"]["cycles"] == (32.0 if change == "very noisy" else 8.0)
+    assert summary["settings"]["cycles"] == (32.0 if change in ("very noisy", "drowned") else 8.0)
+    assert (summary["settings"]["voicing"] == "along the chirp search's path") == (change == "drowned")
     assert abs(fit["n"] - ref["n"]) <= 3 * np.hypot(fit["n_err"], ref["n_err"])
     assert abs(fit["t0"] + shift - ref["t0"]) <= 3 * np.hypot(fit["t0_err"], ref["t0_err"])
 

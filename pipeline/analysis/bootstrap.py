@@ -8,11 +8,12 @@ than that correlation (Kuensch, Ann. Stat. 17, 1217, 1989), and the spread of th
 fit's uncertainty with the correlation kept.
 """
 import numpy as np
+from scipy.optimize import curve_fit
 
-from .rise import _fit, _log_power_law
+from .rise import _log_power_law
 
-#: Refits of the bootstrap.
-RESAMPLES = 200
+#: Refits of the bootstrap, and the model evaluations each may take (from the fit's own values).
+RESAMPLES, REFIT_EVALUATIONS = 200, 200
 #: The block is this many correlation times of the residuals long (at least; n^(1/3) frames at least).
 BLOCK_CORRELATIONS = 4.0
 
@@ -69,13 +70,19 @@ def bootstrap_rise(t, hz, fit, *, hz_err=None, resamples=RESAMPLES, seed=0):
     block = int(min(tu.size, max(np.ceil(BLOCK_CORRELATIONS * correlation), np.ceil(tu.size ** (1 / 3)))))
     rng = np.random.default_rng(seed)
     blocks = int(np.ceil(tu.size / block))
+    start = (np.log(fit["A"]), fit["n"], fit["t0"])   # each refit starts from the fit: a few iterations
+    duration = max(tu[-1] - tu[0], 1e-3)
+    bounds = ((-np.inf, 0.0, tu[-1] + 1e-9 * max(duration, 1.0)), (np.inf, 10.0, tu[-1] + 100.0 * duration))
     values = []
     for _ in range(resamples):
         starts = rng.integers(0, tu.size - block + 1, blocks)
         drawn = np.concatenate([residuals[s:s + block] for s in starts])[:tu.size] * sigma
-        refit = _fit(tu, np.exp(model + drawn), sigma if hz_err is not None else None)
-        if refit is not None:
-            values.append(refit[0][1:])
+        try:
+            popt, _ = curve_fit(_log_power_law, tu, model + drawn, p0=start, sigma=sigma, bounds=bounds,
+                                max_nfev=REFIT_EVALUATIONS)
+        except (RuntimeError, ValueError):
+            continue
+        values.append(popt[1:])
     if len(values) < 10:
         return None
     values = np.array(values)

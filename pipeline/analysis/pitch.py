@@ -104,8 +104,8 @@ class PitchTrack:
     cycles: float
 
 
-def coarse_pitch(x, sr, *, fmin, fmax, frame_s, hop_s):
-    """The harmonic-sum path of the fundamental (module docstring, pass 1).
+def salience_map(x, sr, *, fmin, fmax, frame_s, hop_s):
+    """The harmonic-sum salience of every candidate fundamental in every frame (module docstring, pass 1).
 
     Parameters
     ----------
@@ -118,10 +118,12 @@ def coarse_pitch(x, sr, *, fmin, fmax, frame_s, hop_s):
 
     Returns
     -------
-    t, f0, contrast : ndarray, shape (n_frames,)
-        Frame centres (s), the path (Hz), and how far the path's salience stands above the
-        frame's other candidates (in robust standard deviations: median and MAD over the
-        candidates); :data:`VOICED_CONTRAST` and above is a tone.
+    t : ndarray, shape (n_frames,)
+        Frame centres, s.
+    grid : ndarray, shape (n_candidates,)
+        The candidates, Hz, :data:`GRID_CENTS` apart from ``fmin``.
+    salience : ndarray, shape (n_candidates, n_frames)
+        Comb minus half-way comb of the compressed magnitude (float32).
     """
     n_frame = int(round(frame_s * sr))
     hop = max(1, int(round(hop_s * sr)))
@@ -146,6 +148,36 @@ def coarse_pitch(x, sr, *, fmin, fmax, frame_s, hop_s):
             comb = (1 - frac) * magnitude[lo] + frac * magnitude[lo + 1]
             total[inside] += comb if float(k).is_integer() else -comb
         salience[:, start:start + block.shape[0]] = total
+    return t, grid, salience
+
+
+def standardized(salience):
+    """Each frame's salience in robust standard deviations above its median over the candidates."""
+    centre = np.median(salience, axis=0)
+    scale = 1.4826 * np.median(np.abs(salience - centre), axis=0)
+    return (salience - centre) / np.maximum(scale, 1e-30)
+
+
+def coarse_pitch(x, sr, *, fmin, fmax, frame_s, hop_s):
+    """The harmonic-sum path of the fundamental (module docstring, pass 1).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Signal sampled at ``sr`` Hz.
+    fmin, fmax : float, keyword-only
+        Search band of the fundamental, Hz.
+    frame_s, hop_s : float, keyword-only
+        STFT frame length and hop, s.
+
+    Returns
+    -------
+    t, f0, contrast : ndarray, shape (n_frames,)
+        Frame centres (s), the path (Hz), and how far the path's salience stands above the
+        frame's other candidates (in robust standard deviations: median and MAD over the
+        candidates); :data:`VOICED_CONTRAST` and above is a tone.
+    """
+    t, grid, salience = salience_map(x, sr, fmin=fmin, fmax=fmax, frame_s=frame_s, hop_s=hop_s)
     jump = int(MAX_JUMP_CENTS // GRID_CENTS)
     score = salience[:, 0].copy()
     back = np.zeros((t.size, grid.size), dtype=np.int64)
@@ -159,14 +191,11 @@ def coarse_pitch(x, sr, *, fmin, fmax, frame_s, hop_s):
     path[-1] = int(np.argmax(score))
     for j in range(t.size - 1, 0, -1):
         path[j - 1] = back[j, path[j]]
-    on_path = salience[path, np.arange(t.size)]
-    centre = np.median(salience, axis=0)
-    scale = 1.4826 * np.median(np.abs(salience - centre), axis=0)
-    contrast = ndimage.median_filter((on_path - centre) / np.maximum(scale, 1e-30), CONTRAST_FRAMES, mode="nearest")
+    contrast = ndimage.median_filter(standardized(salience)[path, np.arange(t.size)], CONTRAST_FRAMES, mode="nearest")
     return t, grid[path], contrast
 
 
-def harmonic_track(x, sr, *, coarse_t, coarse_f0, hop_s, cycles=CYCLES):
+def harmonic_track(x, sr, *, coarse_t, coarse_f0, hop_s, cycles=CYCLES, rel_band=0.3, min_snr=MIN_SNR):
     """Refine a coarse path of the fundamental on its first harmonics (module docstring, pass 2).
 
     Parameters
@@ -179,6 +208,9 @@ def harmonic_track(x, sr, *, coarse_t, coarse_f0, hop_s, cycles=CYCLES):
         Spacing of the refined frames, s.
     cycles : float, keyword-only
         Periods of f0 per window (:data:`CYCLES`; :data:`LOW_SNR_CYCLES` in noise).
+    rel_band, min_snr : float, keyword-only
+        The band searched about the path (relative half-width for the fundamental; k times
+        narrower for harmonic k) and the local SNR (power ratio) a harmonic's peak needs.
 
     Returns
     -------
@@ -189,8 +221,8 @@ def harmonic_track(x, sr, *, coarse_t, coarse_f0, hop_s, cycles=CYCLES):
     for k in range(1, REFINED_HARMONICS + 1):
         if k * np.min(coarse_f0) * 1.3 >= nyquist:
             break
-        track = track_adaptive(x, sr, f_guess=(coarse_t, k * coarse_f0), rel_band=0.3 / k, cycles=cycles * k,
-                               hop_s=hop_s, min_snr=MIN_SNR)
+        track = track_adaptive(x, sr, f_guess=(coarse_t, k * coarse_f0), rel_band=rel_band / k, cycles=cycles * k,
+                               hop_s=hop_s, min_snr=min_snr)
         if t is None:
             t = track.t
         estimates.append(np.interp(t, track.t, track.hz / k, left=np.nan, right=np.nan))

@@ -31,6 +31,19 @@ COARSE_PERIODS, MIN_PERIODS = 6.0, 16.0
 END_DROP_DB, END_FRAMES = 3.0, 20
 #: A whirr rises: its last frames lie at least this factor above its first.
 MIN_RISE = 1.05
+#: A fit tells its exponent where n_err is at most this share of n; where the frames' whirr does
+#: not, the chirp search (:mod:`pipeline.analysis.chirp`) is tried, and the better-told fit kept.
+DETERMINED = 0.5
+#: Along the chirp search's path the refined frames search this relative band about it and take
+#: peaks of this local SNR (power ratio, 3 dB): the path, fitted to the whole whirr, holds the
+#: pitch to a few per cent, so the narrow band keeps the noise's peaks out.
+CHIRP_BAND, CHIRP_MIN_SNR = 0.05, 2.0
+#: The chirp search's frames are at least this long, s: what it needs is SNR, which a frame's
+#: length buys, not time resolution, which the path gives.
+CHIRP_FRAME_S = 0.3
+#: ...and the whirr along it may have gaps this long, s (at -20 dB its frames come and go; the
+#: path that holds them together was fitted to the whole of it).
+CHIRP_MAX_GAP_S = 1.0
 
 
 def _settings(fmin_hz, fmax_hz, hop_s):
@@ -114,6 +127,37 @@ def tone_end(recording, track, last, *, path, hop_s):
             "methods": {"heard_s": heard_s, "followed_s": followed_s, "level_s": level_s}}
 
 
+def _fitted(track, found):
+    """The rise fit (with its bootstrap) of the stretch ``found`` of ``track``."""
+    from ..analysis.rise import fit_rise
+
+    span = slice(found[0], found[1] + 1)
+    t, f, f_err = track.t[span], track.f[span], track.f_err[span]
+    return with_bootstrap(fit_rise(t, f, hz_err=f_err), t, f, f_err)
+
+
+def _determined(fit):
+    """Whether a fit tells its exponent: ``n`` known to :data:`DETERMINED` of itself."""
+    return fit["n"] is not None and fit["n_err"] <= DETERMINED * fit["n"]
+
+
+def _chirp_whirr(recording, chirp, hop_s):
+    """``(track, stretch, fit)`` of the whirr refined along the chirp search's path
+    (:data:`CHIRP_BAND` about it, peaks of :data:`CHIRP_MIN_SNR`, the longest windows), or None."""
+    from ..analysis.pitch import LOW_SNR_CYCLES, harmonic_track, whirr
+
+    t, f = chirp["path"]
+    track = harmonic_track(recording.x, recording.sr, coarse_t=t, coarse_f0=f, hop_s=hop_s, cycles=LOW_SNR_CYCLES[-1],
+                           rel_band=CHIRP_BAND, min_snr=CHIRP_MIN_SNR)
+    inside = (track.t >= chirp["start_s"]) & (track.t <= chirp["stop_s"])
+    track = dataclasses.replace(track, f=np.where(inside, track.f, np.nan), f_err=np.where(inside, track.f_err, np.nan))
+    found = whirr(track, max_gap_s=CHIRP_MAX_GAP_S)
+    if found is None:
+        return None
+    fit = _fitted(track, found)
+    return (track, found, fit) if fit["n"] is not None else None
+
+
 def with_bootstrap(fit, t, hz, hz_err):
     """``fit`` (:func:`pipeline.analysis.rise.fit_rise`) with a block bootstrap of its residuals
     (:func:`pipeline.analysis.bootstrap.bootstrap_rise`, as ``bootstrap``) and its ``n_err``,
@@ -154,7 +198,7 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
         AGREE_SIGMAS, CYCLES, GRID_CENTS, HARMONICS, LOW_SNR_CYCLES, MIN_SNR, MIN_WHIRR_S, REFINED_HARMONICS,
         VOICED_CONTRAST, coarse_pitch, harmonic_track, whirr,
     )
-    from ..analysis.rise import fit_rise
+    from ..analysis.chirp import CHIRP_RATIO, chirp_search
     from ..audio.recording import read_recording
 
     settings = _settings(fmin_hz, fmax_hz, hop_s)
@@ -167,10 +211,12 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
                 f"{VOICED_CONTRAST:g} robust sigma above the noise, refined on {REFINED_HARMONICS} harmonics at "
                 f"SNR >= {10 * math.log10(MIN_SNR):g} dB over {CYCLES:g} periods (then over "
                 f"{' and '.join(f'{c:g}' for c in LOW_SNR_CYCLES)}, or two harmonics agreeing within "
-                f"{AGREE_SIGMAS:g} sigma), for at least {MIN_WHIRR_S:g} s")
+                f"{AGREE_SIGMAS:g} sigma), for at least {MIN_WHIRR_S:g} s, and for a chirp f = A (t0 - t)^-n "
+                f"standing {CHIRP_RATIO:g} x above its time-reversed control")
     # The default windows, and where they hear no rising whirr (a tone in noise) the longer ones,
     # with which a frame is also a tone where two harmonics agree.
     heard = None  # the first whirr heard, rising or not: (track, stretch)
+    rising = None  # the rising whirr: (track, stretch, fit)
     for cycles in (CYCLES, *LOW_SNR_CYCLES):
         track = harmonic_track(recording.x, recording.sr, coarse_t=coarse_t, coarse_f0=coarse_f0, hop_s=hop_s,
                                cycles=cycles)
@@ -183,8 +229,17 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
             heard = heard or (track, found)
             f_start, f_end = _stretch_ends(track, found)
             if f_end > MIN_RISE * f_start:
+                rising = (track, found, _fitted(track, found))
                 break
-    else:
+    path = coarse_path = (coarse_t, coarse_f0)
+    chirp = None
+    if rising is None or not _determined(rising[2]):  # no frame hears it well: the whole whirr may (analysis.chirp)
+        chirp = chirp_search(recording.x, recording.sr, fmin=fmin_hz, fmax=fmax_hz, frame_s=max(frame_s, CHIRP_FRAME_S),
+                             hop_s=max(2.0 * hop_s, 0.02))
+        along = _chirp_whirr(recording, chirp, hop_s) if chirp["heard"] else None
+        if along is not None and (rising is None or along[2]["n_err"] < rising[2]["n_err"]):
+            rising, path = along, chirp["path"]
+    if rising is None:
         if heard is None:
             raise SceneError("AUDIO", f"{audio}: no rising tone found ({searched})",
                              "check that the disk is heard, or set --fmin/--fmax around its pitch")
@@ -192,11 +247,12 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
         raise SceneError("AUDIO", f"{audio}: no rising tone found: the tone from {track.t[first]:.3g} s to "
                          f"{track.t[last]:.3g} s goes from {f_start:.4g} Hz to {f_end:.4g} Hz ({searched})",
                          "pass a recording of the disk's rising whirr")
+    track, found, fit = rising
+    f_start, f_end = _stretch_ends(track, found)
     span = slice(found[0], found[1] + 1)
     t, f, f_err = track.t[span], track.f[span], track.f_err[span]
-    finite = np.isfinite(f)  # f_start, f_end: the accepted stretch's, from the loop
-    fit = with_bootstrap(fit_rise(t, f, hz_err=f_err), t, f, f_err)
-    end = tone_end(recording, track, found[1], path=(coarse_t, coarse_f0), hop_s=settings["hop_s"])
+    finite = np.isfinite(f)
+    end = tone_end(recording, track, found[1], path=path, hop_s=settings["hop_s"])
     summary = {
         "audio": {"path": str(audio), "sample_rate": recording.file_sr, "channels": recording.channels,
                   "frames": recording.frames, "duration_s": recording.duration_s, "subtype": recording.subtype,
@@ -209,8 +265,10 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
                   "rel_err_median": float(np.nanmedian(f_err / f))},
         "settings": {**settings, "coarse_frame_s": frame_s, "grid_cents": GRID_CENTS, "harmonics": HARMONICS,
                      "refined_harmonics": REFINED_HARMONICS, "cycles": track.cycles,
-                     "voicing": "comb contrast" if track.cycles == CYCLES else
-                     f"comb contrast, or two harmonics agreeing within {AGREE_SIGMAS:g} sigma",
+                     "voicing": ("along the chirp search's path" if path is not coarse_path else
+                                 "comb contrast" if track.cycles == CYCLES else
+                                 f"comb contrast, or two harmonics agreeing within {AGREE_SIGMAS:g} sigma"),
+                     "chirp_search": None if chirp is None else {k: v for k, v in chirp.items() if k != "path"},
                      "min_snr_db": 10 * math.log10(MIN_SNR), "voiced_contrast": VOICED_CONTRAST},
         "skipped": {} if fit["n"] is not None else {"fit": "the whirr's track does not fit f = A (t0 - t)^-n"},
         "version": package_version(),
