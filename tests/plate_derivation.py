@@ -198,12 +198,7 @@ def derive(sig):
 
 @functools.lru_cache(maxsize=None)
 def compiled(sig):
-    """Lambdified (numpy) functions of the model for the signature ``sig``.
-
-    Parameters
-    ----------
-    sig : tuple of tuple
-        ((n_k, trig_k), ...), from :func:`signature`.
+    """Lambdified (numpy) functions of the model for the signature ``sig`` (as :func:`derive`'s).
 
     Returns
     -------
@@ -290,10 +285,8 @@ def constrained_state(angles, rates, modal, modal_rates, prm, sig):
         (phi, theta, psi) and their rates.
     modal, modal_rates : array_like, shape (N,)
         q_k and q_k'.
-    prm : numpy.ndarray
-        From :func:`parameters`.
-    sig : tuple of tuple
-        From :func:`signature`.
+    prm, sig
+        As for :func:`contact_angle`.
 
     Returns
     -------

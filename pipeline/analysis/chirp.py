@@ -104,14 +104,8 @@ def _search(z, t, steps_per_octave):
 def chirp_search(x, sr, *, fmin, fmax, frame_s, hop_s):
     """The finite-time chirp that collects the most salience, and whether it is a whirr.
 
-    Parameters
-    ----------
-    x : ndarray, shape (n,)
-        Signal sampled at ``sr`` Hz.
-    fmin, fmax : float, keyword-only
-        Search band of the fundamental, Hz.
-    frame_s, hop_s : float, keyword-only
-        The salience's frame length and hop, s (the hop at least the file over :data:`MAX_FRAMES`).
+    The parameters are :func:`pipeline.analysis.pitch.salience_map`'s (its hop at least the file
+    over :data:`MAX_FRAMES`).
 
     Returns
     -------

@@ -159,16 +159,8 @@ def standardized(salience):
 
 
 def coarse_pitch(x, sr, *, fmin, fmax, frame_s, hop_s):
-    """The harmonic-sum path of the fundamental (module docstring, pass 1).
-
-    Parameters
-    ----------
-    x : ndarray, shape (n,)
-        Signal sampled at ``sr`` Hz.
-    fmin, fmax : float, keyword-only
-        Search band of the fundamental, Hz.
-    frame_s, hop_s : float, keyword-only
-        STFT frame length and hop, s.
+    """The harmonic-sum path of the fundamental (module docstring, pass 1), through the salience of
+    :func:`salience_map` (the same parameters) by dynamic programming.
 
     Returns
     -------
