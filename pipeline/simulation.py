@@ -16,7 +16,7 @@ from .integrate.steppers import CompiledStepper
 from .model_choice import choose_model, frequencies_at_stop, with_model
 from .physics import parameters as P
 from .physics import plate, switching
-from .physics.dynamics import contact_switch, friction_switch, holding_ratio
+from .physics.dynamics import contact_switch, friction_switch
 from .physics.friction import EXACT
 from .physics.kinematics import rotation_matrix
 from .schema.errors import SceneError
@@ -48,18 +48,18 @@ def disk_loop(scene):
     return integrate_sliding_disk if scene.contact.law == "coulomb" else integrate_disk
 
 
-def watched_events(p, *, hold=holding_ratio, first_switch=physics.STOP_EVENTS):
+def watched_events(p, *, first_switch=physics.STOP_EVENTS):
     """The disk's events for a stepper that evaluates them one by one: theta_min, and the
     friction switches of the terms that can switch (the exact law, d_i > 0), from event
-    ``first_switch`` on, with the holding ratio ``hold`` (the plate model's: its own); lift-off
-    is watched by the compiled loop only."""
+    ``first_switch`` on (the plate model's come after its three stops); lift-off is watched by the
+    compiled loop only."""
     theta_min = float(p[P.THETA_MIN])
     out = [(0, lambda y, p: y[P.THETA] - theta_min)]
     if p[P.SIGN_LAW] == EXACT:
         for term in range(3):
             if p[P.D1 + term] > 0.0:
                 out.append((first_switch + term, lambda y, p, term=term: friction_switch(
-                    y, p, term, hold(y, p) if term == 0 and p[P.STICK1] == 1.0 else 0.0)))
+                    y, p, term, switching.holding_ratio(y, p) if term == 0 and p[P.STICK1] == 1.0 else 0.0)))
     if p[P.CONTACT] == P.COULOMB and p[P.EXACT_STICK] == 1.0:
         for i in range(3):
             out.append((physics.STOP_EVENTS + switching.FRICTION_TERMS + i, lambda y, p, i=i: contact_switch(
@@ -77,8 +77,7 @@ DISK = driver.System(rhs=physics.rhs, events=physics.events, event_names=physics
 PLATE = driver.System(rhs=plate.plate_rhs, events=plate.plate_events, event_names=plate.PLATE_EVENT_NAMES,
                       n_stop_events=plate.PLATE_STOP_EVENTS, segment_kinds=("stick", "slip", "flip"),
                       start=switching.start, switch=switching.switch,
-                      watched_events=functools.partial(watched_events, hold=plate.plate_holding_ratio,
-                                                        first_switch=plate.PLATE_STOP_EVENTS))
+                      watched_events=functools.partial(watched_events, first_switch=plate.PLATE_STOP_EVENTS))
 
 
 def stored_signals(scene):
@@ -221,19 +220,19 @@ def absolute_tolerance(scene, y0, rtol):
     if scene.contact.law == "coulomb":  # the slip: the friction force moves by mu Fz over a slip width
         atol = np.append(atol, [min(rtol * rate * disk.R, KNEE_RESOLUTION * scene.contact.width)] * 2)
     if scene.model == "plate":  # each member's static deflection under the weight, and that at its own frequency
-        for k, member in enumerate(plate_members(disk, scene.plate.modes, scene.plate.shape)):
-            sag = (abs(member.rim) * disk.mass + abs(member.first_moment)) * scene.g / member.stiffness
-            slots = [P.W1, P.W1DOT] if k == 0 else slice(P.N_STATE + 2 * k - 2, P.N_STATE + 2 * k)
-            atol = atol if k == 0 else np.append(atol, [0.0, 0.0])
-            atol[slots] = rtol * sag * np.array([1.0, 2.0 * math.pi * member.frequency_hz])
+        members = plate_members(disk, scene.plate.modes, scene.plate.shape)
+        sags = [(abs(m.rim) * disk.mass + abs(m.first_moment)) * scene.g / m.stiffness for m in members]
+        member_atol = rtol * np.array([(sag, sag * 2.0 * math.pi * m.frequency_hz) for sag, m in zip(sags, members)])
+        atol[[P.W1, P.W1DOT]] = member_atol[0]      # the first member's slots, the others after the rolling state
+        atol = np.append(atol, member_atol[1:].ravel())
     return atol
 
 
 def sample_rate(scene):
     """The scene's output sample rate, Hz: ``solver.fs``, or what the later stages read.
 
-    The flexible model: :func:`default_sample_rate`, 20 samples per period of the bending mode.
-    The quasistatic and rigid models have no bending mode to resolve: 20 samples per period of
+    The flexible model: :func:`default_sample_rate`, 20 samples per period of the bending mode;
+    the plate model: the same, or of its highest member's own frequency if higher. The quasistatic and rigid models have no bending mode to resolve: 20 samples per period of
     the highest forced frequency the run can reach (:func:`pipeline.model_choice.frequencies_at_stop`),
     rounded up the same way; where that cannot be estimated, the bending mode's rate.
     """
