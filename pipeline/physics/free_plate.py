@@ -30,7 +30,7 @@ them with published tables.
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize, special
+from scipy import special
 
 #: The free-plate mode that stands for the model's w1 (nodal diameters, nodal circles).
 W1_MODE = (0, 1)
@@ -93,6 +93,10 @@ def shape(mode: PlateMode, u, nu):
 
 
 def _roots(n, nu, lam_max, step=0.05):
+    # Imported when a mode is sought: scipy.optimize takes 0.7 s to load, which every scene's
+    # loading would pay (pipeline.schema reads the plate modes' names from this package).
+    from scipy import optimize
+
     x = np.arange(0.5, lam_max + step, step)
     f = frequency_function(x, n, nu)
     idx = np.nonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)[0]

@@ -6,6 +6,8 @@ aliases expand to billions of values, which the validation and every writer woul
 """
 from __future__ import annotations
 
+import copy
+import functools
 from pathlib import Path
 from typing import Any
 
@@ -95,7 +97,15 @@ _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _constru
 
 def parse_yaml(text: str, where: str) -> Any:
     """The data of YAML ``text``; :class:`SceneError` at ``where:<line>`` when it is malformed,
-    and at ``where`` when it is beyond the bounds of this module."""
+    and at ``where`` when it is beyond the bounds of this module.
+
+    A text parsed before is not parsed again (``euler-disk run`` loads each scene from the same
+    params file: 0.1 s a time); the caller gets its own copy."""
+    return copy.deepcopy(_parsed(text, where))
+
+
+@functools.lru_cache(maxsize=8)
+def _parsed(text: str, where: str) -> Any:
     if len(text) > MAX_BYTES:
         raise SceneError(where, f"{len(text):,} characters of YAML (at most {MAX_BYTES:,})", _SMALL)
     try:
