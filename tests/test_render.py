@@ -241,3 +241,36 @@ def test_a_whirr_that_rises_into_hearing_plays_at_true_pitch():
     assert default_transpose(stray)[0] == 64.0
     factor, rule = default_transpose(rising / 8.0)   # stays below 20 Hz: transposed up
     assert factor == 2 ** np.ceil(np.log2(200.0 / np.median(rising / 8.0))) and "power of two" in rule
+
+
+def test_the_modal_render_is_the_members_rates_weighted_by_their_rms_shape():
+    """Two members ringing at 60 and 90 Hz: the modal render's spectrum holds both lines, in the
+    ratio of sqrt(c_k / m) x their rate amplitudes (audio.json states the weights)."""
+    from types import SimpleNamespace
+
+    from pipeline.audio.renders import render_modal
+    from pipeline.physics.modes import plate_members
+
+    disk = SimpleNamespace(E=193e9, rho=7860.0, nu=0.3, R=0.5, c=0.01)
+    members = plate_members(disk, ((0, 1), (2, 0)), "free")
+    mass = disk.rho * disk.c * np.pi * disk.R ** 2
+    fs, t = 2000.0, np.arange(8000) / 2000.0
+    signals = {"t": t, "w1dot": 1e-3 * np.sin(2 * np.pi * 60.0 * t), "q20cdot": 3e-3 * np.sin(2 * np.pi * 90.0 * t),
+               "q20sdot": np.zeros_like(t)}
+    settings = audio_settings({"kinds": ["modal"], "settle_s": 0.0})
+    y, extra = render_modal(signals, fs, settings, members, mass)
+    assert extra["weights"]["w1dot"] == pytest.approx(np.sqrt(members[0].mass / mass))
+    assert extra["weights"]["q20cdot"] == pytest.approx(np.sqrt(members[1].mass / mass))
+    assert y.size == pytest.approx(t.size * settings.sample_rate / fs, abs=1)
+    spectrum = np.abs(np.fft.rfft(y * np.hanning(y.size)))
+    hz = np.fft.rfftfreq(y.size, 1.0 / settings.sample_rate)
+    line = {f: spectrum[np.argmin(np.abs(hz - f))] for f in (60.0, 90.0)}
+    expected = (3e-3 * extra["weights"]["q20cdot"]) / (1e-3 * extra["weights"]["w1dot"])
+    assert line[90.0] / line[60.0] == pytest.approx(expected, rel=0.02)
+
+
+def test_the_modal_render_of_a_one_mode_scene_is_skipped_with_the_reason(steel, tmp_path):
+    out = _copy_with_audio(steel[0], tmp_path / "run", {"kinds": ["pitch", "modal"]})
+    result = run_render(out)
+    assert [e["kind"] for e in result["files"]] == ["pitch"]
+    assert "model plate only" in result["skipped"]["modal"] and not (out / FILENAMES["modal"]).exists()
