@@ -139,9 +139,9 @@ def _draw(name, s, record, tracks, summary, run_dir):
     if name.startswith("member_"):
         member = next(m for m in summary["modes"] if f"member_{m['name']}.png" == name)
         n = member["mode"][0]
-        lines = [(t, n * psidot_hz, f"{n}|psi'|/2pi", "r-")] + [
+        lines = [(t, n * psidot_hz, f"{n}|psi'|/2pi", "r-")] + [  # the lines measured (a member's may be none)
             (tracks["t"], tracks[f"f_{member['name']}_{kind}"], f"{kind} (measured)", style)
-            for kind, style in (("wobble", "w."), ("sweep", "y.")) if f"f_{member['name']}_{kind}" in tracks]
+            for kind, style in (("wobble", "w."), ("sweep", "c.")) if np.isfinite(tracks.get(f"f_{member['name']}_{kind}", np.nan)).any()]
         top = max(1.5 * (member["natural_hz"] or member["free_hz"]), 2 * n * zoom)
         return figures.spectrogram(s[member["name"]], fs, title=f"{label}: {member['name']}", fmax=min(fs / 2, top),
                                    overlays=lines, zoom_hz=max(n, 1) * zoom)
