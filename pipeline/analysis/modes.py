@@ -115,7 +115,7 @@ def modal_lines(s, fs, members, *, grid, wobble=None):
     tracks : dict of str to ndarray
         ``f_<name>_<kind>`` and ``f_<name>_<kind>_err`` (Hz) on ``grid``, per member and line.
     """
-    out, tracks = [], {}
+    out, tracks, normal = [], {}, {}
     parting = float(np.ptp(s["psi"] + s["phi"])) / (2 * np.pi) if s["t"].size else 0.0
     for k, member in enumerate(members):
         name = "w1" if k == 0 else member.name
@@ -123,7 +123,9 @@ def modal_lines(s, fs, members, *, grid, wobble=None):
         lines = {}
         for kind, multiple, band in (("wobble", 1, FORCED_BAND), ("sweep", member.n, SWEEP_BAND))[:1 + (member.n >= 1)]:
             line, track = forced_line(x, fs, s, multiple=multiple, band=band, wobble=wobble)
-            line["Fz_amplitude_median"] = forced_line(s["Fz"], fs, s, multiple=multiple, band=band)[0]["amplitude_median"]
+            if (multiple, band) not in normal:  # the normal force's line is the same for every member
+                normal[multiple, band] = forced_line(s["Fz"], fs, s, multiple=multiple, band=band)[0]["amplitude_median"]
+            line["Fz_amplitude_median"] = normal[multiple, band]
             tracks[f"f_{name}_{kind}"], tracks[f"f_{name}_{kind}_err"], _ = on_grid(track, grid)
             lines[kind] = line
         if "sweep" in lines and lines["sweep"]["forced_hz_median"]:

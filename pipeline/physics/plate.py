@@ -128,6 +128,27 @@ def contact_angle(y, p):
 
 
 @kernel
+def contact_arm(r, st, ct, sd, cd, w):
+    """rho*, m: from r1 to the contact (rim offset delta from gamma_p, sin/cos ``sd``, ``cd``; rim
+    deflection ``w``), in the frame turned back by phi."""
+    return (r * sd, -r * cd * ct - w * st, -r * cd * st + w * ct)
+
+
+@kernel
+def plate_inertia(j, q2, v, n):
+    """``I v`` with the bent plate's inertia about r1, ``I = (J + Q) 1 + (J - Q) n n^T`` (kg m^2)."""
+    return add(scale(j + q2, v), scale((j - q2) * dot(v, n), n))
+
+
+@kernel
+def member_load(p, k, y, spin2):
+    """``(K_k - c_k |omega x n|^2) q_k + beta_k q_k'`` of member ``k``, N: its elastic, spin and damping load."""
+    base = N_PARAMS + MEMBER_FIELDS * k
+    iq, idq = member_slots(k)
+    return (p[base + MODAL_STIFFNESS] - p[base + MODAL_MASS] * spin2) * y[iq] + p[base + MODAL_DAMPING] * y[idq]
+
+
+@kernel
 def solve3(c0, c1, c2, b):
     """x with ``c0 x0 + c1 x1 + c2 x2 = b`` (columns c_i, 3-tuples), by Cramer's rule."""
     det = dot(c0, cross(c1, c2))
@@ -164,9 +185,7 @@ def balance(z, stick, frame, contact, modal, moment):
     rolling = lever * force[2]
     couple = (-(s1 + hold + rolling * om1), -(s2 + rolling * om2), -s3)
     j = 0.25 * m * rr
-    inertia_x = add(scale(j + q2, x), scale((j - q2) * dot(x, n), n))
-    inertia_om = add(scale(j + q2, om), scale((j - q2) * dot(om, n), n))
-    residual = add(add(scale(s, cross(n, r1dd)), inertia_x), cross(om, inertia_om))
+    residual = add(add(scale(s, cross(n, r1dd)), plate_inertia(j, q2, x, n)), cross(om, plate_inertia(j, q2, om, n)))
     residual = add(residual, scale(2.0 * g2, add(om, scale(-dot(om, n), n))))
     residual = add(residual, scale(s * g, cross(n, (0.0, 0.0, 1.0))))
     residual = add(residual, scale(-1.0, add(cross(rho, force), couple)))
@@ -220,7 +239,7 @@ def plate_dynamics_at(y, thetadot, p):
     x0 = add((0.0, dphi * dth, 0.0), scale(dpsi, om_n))     # omega' at zero accelerations
 
     sd, cd, cos1, sin1, w, slope, _, curvature = contact_angle(y, p)
-    rho = (r * sd, -r * cd * ct - w * st, -r * cd * st + w * ct)
+    rho = contact_arm(r, st, ct, sd, cd, w)
     tau = (r * cd, r * sd * ct - slope * st, r * sd * st + slope * ct)
     wdot = slope_rate = s = sdot = q2 = g2 = kappa = mu = nu = zeta = xi = damping = 0.0
     for k in range(int(p[MEMBERS])):
@@ -229,7 +248,7 @@ def plate_dynamics_at(y, thetadot, p):
         f, fg, _ = rim_shape(p, k, cos1, sin1)
         iq, idq = member_slots(k)
         q, dq = y[iq], y[idq]
-        rest = (p[base + MODAL_STIFFNESS] - c * spin2) * q + beta * dq
+        rest = member_load(p, k, y, spin2)
         wdot += f * dq
         slope_rate += fg * dq
         s += a * q
@@ -288,10 +307,8 @@ def modal_acceleration(y, p, k, modal):
     """q_k'' of member ``k`` (m/s^2 for a free mode's rim amplitude), from :func:`plate_dynamics_at`'s ``modal``."""
     cos1, sin1, spin2, normal, along = modal
     base = N_PARAMS + MEMBER_FIELDS * k
-    c = p[base + MODAL_MASS]
-    iq, idq = member_slots(k)
-    rest = (p[base + MODAL_STIFFNESS] - c * spin2) * y[iq] + p[base + MODAL_DAMPING] * y[idq]
-    return (rim_shape(p, k, cos1, sin1)[0] * normal - p[base + FIRST_MOMENT] * along - rest) / c
+    return ((rim_shape(p, k, cos1, sin1)[0] * normal - p[base + FIRST_MOMENT] * along - member_load(p, k, y, spin2))
+            / p[base + MODAL_MASS])
 
 
 @kernel
@@ -342,7 +359,7 @@ def plate_energy(y, p):
     n = (0.0, -st, ct)
     om = (y[THETADOT], -y[PSIDOT] * st, y[PHIDOT] + y[PSIDOT] * ct)
     sd, cd, cos1, sin1, w, _, _, _ = contact_angle(y, p)
-    rho = (r * sd, -r * cd * ct - w * st, -r * cd * st + w * ct)
+    rho = contact_arm(r, st, ct, sd, cd, w)
     wdot = s = sdot = q2 = modal_kinetic = elastic = 0.0
     for k in range(int(p[MEMBERS])):
         base = N_PARAMS + MEMBER_FIELDS * k
@@ -356,8 +373,7 @@ def plate_energy(y, p):
         modal_kinetic += 0.5 * c * dq * dq
         elastic += 0.5 * p[base + MODAL_STIFFNESS] * q * q
     v = add(cross(rho, om), scale(-wdot, n))
-    j = 0.25 * m * r * r
-    inertia_om = add(scale(j + q2, om), scale((j - q2) * dot(om, n), n))
+    inertia_om = plate_inertia(0.25 * m * r * r, q2, om, n)
     kinetic = 0.5 * m * dot(v, v) + s * dot(v, cross(om, n)) + 0.5 * dot(om, inertia_om) + sdot * dot(v, n)
     z1 = -rho[2]
     return kinetic + modal_kinetic + m * g * z1 + g * s * n[2] + elastic, z1
