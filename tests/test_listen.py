@@ -14,11 +14,12 @@ from pipeline.stages.listen import listen, run_listen
 N, T0_S, LEAD_S, STOP_S, F_STOP_HZ = 0.5, 9.0, 0.6, 8.6, 600.0
 
 
-def whirr(*, sr=16000, duration_s=9.5, snr_db=20.0, room=True, clatter=True, weak_fundamental=True, seed=0):
+def whirr(*, sr=16000, duration_s=9.5, snr_db=20.0, room=True, rt60_s=0.3, clatter=True, weak_fundamental=True,
+          seed=0):
     """An independent recording of a rising whirr: a harmonic tone whose fundamental is weaker
-    than its second harmonic, a hand noise at the start, a room's reverberation (an exponentially
-    decaying noise response, RT60 0.3 s), white noise at ``snr_db`` and a clatter of clicks after
-    the tone stops."""
+    than its second harmonic, a hand noise at the start, a room's reverberation (a direct sound
+    and an exponentially decaying noise response of ``rt60_s``), white noise at ``snr_db`` and a
+    clatter of clicks after the tone stops."""
     rng = np.random.default_rng(seed)
     t = np.arange(int(duration_s * sr)) / sr
     a = F_STOP_HZ * (T0_S - STOP_S) ** N
@@ -28,8 +29,8 @@ def whirr(*, sr=16000, duration_s=9.5, snr_db=20.0, room=True, clatter=True, wea
     gains = (0.3, 1.0, 0.5, 0.25) if weak_fundamental else (1.0, 0.5, 0.33, 0.25)
     x = sum(g * np.sin(k * phase) for k, g in enumerate(gains, start=1)) * on
     if room:
-        tail = np.arange(int(0.3 * sr)) / sr
-        response = rng.standard_normal(tail.size) * np.exp(-6.9 * tail / 0.3)
+        tail = np.arange(int(rt60_s * sr)) / sr
+        response = rng.standard_normal(tail.size) * np.exp(-6.9 * tail / rt60_s)
         response[0] = 20.0
         x = signal.fftconvolve(x, response / np.abs(response).sum() * 4)[:t.size]
     hand = (t < 0.4) * rng.standard_normal(t.size) * np.exp(-t / 0.1)
@@ -95,6 +96,21 @@ def test_the_same_recording_changed_gives_the_same_answers(change, tmp_path, ref
     assert (summary["settings"]["voicing"] == "along the chirp search's path") == (change == "drowned")
     assert abs(fit["n"] - ref["n"]) <= 3 * np.hypot(fit["n_err"], ref["n_err"])
     assert abs(fit["t0"] + shift - ref["t0"]) <= 3 * np.hypot(fit["t0_err"], ref["t0_err"])
+    assert abs(summary["end_s"] + shift - STOP_S) <= 3 * summary["end_err_s"]
+
+
+def test_a_reverberant_room_does_not_carry_the_end_on(tmp_path):
+    """RT60 0.6 s, the reverberant power 1.7 x the direct sound's: the band's power halves where
+    the direct sound stops (its level half-way in dB to the floor came 0.2 s late, 7 sigma), and
+    the room's tail, which the path follows on, widens the end's uncertainty instead."""
+    x, sr = whirr(rt60_s=0.6)
+    summary = listen(write(tmp_path / "room.wav", x, sr, subtype="PCM_24"), fmin_hz=50.0)[0]
+    methods = summary["end_methods"]
+    assert abs(methods["level_s"] - STOP_S) < 0.04
+    assert methods["followed_s"] > STOP_S + 0.1
+    assert abs(summary["end_s"] - STOP_S) <= summary["end_err_s"] < 0.15
+    fit = summary["fit"]
+    assert within(fit["n"], fit["n_err"], N) and within(fit["t0"], fit["t0_err"], T0_S)
 
 
 @pytest.mark.parametrize("snr_db", [0.0, -3.0])

@@ -66,8 +66,8 @@ CONTINUATION_BAND, CONTROL_FACTOR, CONTINUATION_FRAMES, CONTINUATION_DB = 0.06, 
 #: the end of the file, has no end this can tell).
 CONTINUATION_LOOK_S = 5.0
 #: The tone's level in its band (:func:`level_end`): its level over the last LEVEL_ON_S s before
-#: the last frame, the smoothing of the band's power, s, how long it must stay below half-way
-#: (in dB) to the floor after it, s, the least contrast between level and floor, dB, and the
+#: the last frame, the smoothing of the band's power, s, how long its power must stay below
+#: half-way to the floor after it, s, the least contrast between level and floor, dB, and the
 #: multiple of the last frame's pitch the band reaches up to (in harmonics: the pitch goes on rising).
 LEVEL_ON_S, LEVEL_SMOOTH_S, LEVEL_HOLD_S, LEVEL_CONTRAST_DB, LEVEL_TOP = 0.5, 0.05, 0.1, 10.0, 2.0
 
@@ -313,12 +313,15 @@ def continuation_end(x, sr, *, t_last, path, hop_s, cycles=CYCLES):
     -------
     float or None
         The last frame at which the tone stands above the control, s (``t_last`` when none after
-        it does); None where the path does not hold the tone at ``t_last`` (nothing to follow) or
-        still holds it :data:`CONTINUATION_LOOK_S` later or at the end of the path.
+        it does); None where the path does not hold the tone over the :data:`CONTINUATION_FRAMES`
+        frames before ``t_last``, where it sounds (a silence after it would tell nothing: at
+        -20 dB the path's SNR is below the margin all along), or still holds it
+        :data:`CONTINUATION_LOOK_S` later or at the end of the path.
     """
     path_t, path_f0 = path
-    t = np.arange(t_last, min(t_last + CONTINUATION_LOOK_S, path_t[-1], x.size / sr), hop_s)
-    if t.size < 2:
+    lead = CONTINUATION_FRAMES * hop_s  # the frames before t_last, where the tone is known to sound
+    t = np.arange(t_last - lead, min(t_last + CONTINUATION_LOOK_S, path_t[-1], x.size / sr), hop_s)
+    if t.size < CONTINUATION_FRAMES + 2:
         return None
     f0 = np.interp(t, path_t, path_f0)
     on = path_snr(x, sr, t, f0, hop_s=hop_s, rel_band=CONTINUATION_BAND, cycles=cycles)
@@ -326,10 +329,11 @@ def continuation_end(x, sr, *, t_last, path, hop_s, cycles=CYCLES):
     floor = 1e-3  # a band without a peak: 30 dB below a unit SNR
     ratio_db = 10.0 * np.log10(np.maximum(np.nan_to_num(on), floor) / np.maximum(np.nan_to_num(off), floor))
     heard = ndimage.median_filter(ratio_db, CONTINUATION_FRAMES, mode="nearest") > CONTINUATION_DB
-    if not heard[0]:  # the path misses the tone where it was last heard: it cannot tell
+    known = t < t_last - 0.5 * hop_s
+    if not heard[known].all():  # the path does not hold the tone where it sounds: its silence tells nothing
         return None
-    gone = np.flatnonzero(~heard)
-    return float(t[gone[0] - 1]) if gone.size else None
+    gone = np.flatnonzero(~heard & ~known)
+    return max(t_last, float(t[gone[0] - 1])) if gone.size else None
 
 
 def level_end(x, sr, *, t_last, f_last):
@@ -338,8 +342,11 @@ def level_end(x, sr, *, t_last, f_last):
     The band from 0.7 ``f_last`` to :data:`LEVEL_TOP` x the :data:`REFINED_HARMONICS`-th
     harmonic of ``f_last`` (band-passed, its power smoothed over :data:`LEVEL_SMOOTH_S`) holds the
     tone at its level over the :data:`LEVEL_ON_S` s before ``t_last``; after it, the floor is the
-    band's 10th percentile. The tone ends at the first moment past ``t_last`` from which the band
-    stays below half-way between the two (in dB) for :data:`LEVEL_HOLD_S`. Model-free: it follows
+    band's 10th percentile. The tone ends at the first moment past ``t_last`` from which the band's
+    power stays below half-way between the two for :data:`LEVEL_HOLD_S`: the smoothing spreads a
+    step evenly about it, so an abrupt stop crosses half its power where it stops, and a room
+    that carries on less than the direct sound's power does not delay it (half-way in dB did:
+    by half the smoothing, and by 0.2 s in a room of RT60 0.6 s). Model-free: it follows
     a tone whose pitch the frames lost (a nutation's fast vibrato at the end of a toy's whirr),
     and it says nothing (None) where level and floor lie less than :data:`LEVEL_CONTRAST_DB`
     apart (a tone at a few dB above broadband noise).
@@ -372,7 +379,7 @@ def level_end(x, sr, *, t_last, f_last):
     if on - floor < LEVEL_CONTRAST_DB:
         return None
     hold = max(1, int(round(LEVEL_HOLD_S * sr / hop)))
-    quiet = after & (level < 0.5 * (on + floor))
+    quiet = after & (power[::hop] < 0.5 * (10.0 ** (0.1 * on) + 10.0 ** (0.1 * floor)))
     stays = ndimage.minimum_filter1d(quiet.astype(np.int8), hold, origin=-(hold // 2))  # quiet from here on for hold
     where = np.flatnonzero(stays > 0)
     return float(t[where[0]]) if where.size else None

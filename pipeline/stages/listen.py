@@ -62,20 +62,18 @@ def _ends(values, frames=5):
 
 
 def end_of_tone(track, last, *, window_s):
-    """The time the tone stops (its last frame, s) and its 1-sigma, s.
+    """The time the tone stops (its last frame, s), its last frame at full level, s, and its 1-sigma, s.
 
-    The uncertainty is half the last frame's window and, where a room carries the tone on as it
-    decays, the time from the last frame at full level (within :data:`END_DROP_DB` of the median
-    over the :data:`END_FRAMES` frames before it) to the last frame, in quadrature.
+    The frame at full level is the last tone frame within :data:`END_DROP_DB` of the median over
+    the :data:`END_FRAMES` tone frames before it. The uncertainty is half the last frame's window
+    and, where a room carries the tone on as it decays (or a click of the clatter makes a last
+    frame), the time from the last frame at full level to the last frame, in quadrature.
     """
-    level = 20.0 * np.log10(np.maximum(track.amplitude[:last + 1], 1e-30))
-    full = last
-    for j in range(last, END_FRAMES - 1, -1):
-        before = level[j - END_FRAMES:j][np.isfinite(track.f[j - END_FRAMES:j])]
-        if np.isfinite(track.f[j]) and (before.size == 0 or level[j] >= np.median(before) - END_DROP_DB):
-            full = j
-            break
-    return float(track.t[last]), float(np.hypot(0.5 * window_s, track.t[last] - track.t[full]))
+    tone = np.flatnonzero(np.isfinite(track.f[:last + 1]))
+    level = 20.0 * np.log10(np.maximum(track.amplitude[tone], 1e-30))
+    full = next((tone[i] for i in range(tone.size - 1, END_FRAMES - 1, -1)
+                 if level[i] >= np.median(level[i - END_FRAMES:i]) - END_DROP_DB), tone[0])
+    return float(track.t[last]), float(track.t[full]), float(np.hypot(0.5 * window_s, track.t[last] - track.t[full]))
 
 
 def _stretch_ends(track, found):
@@ -84,32 +82,37 @@ def _stretch_ends(track, found):
     return _ends(f[np.isfinite(f)])
 
 
-def tone_end(recording, track, last, *, path, hop_s):
+def tone_end(recording, track, last, *, path, hop_s, fit):
     """When the whirr stops, by three methods, and the estimate with the uncertainty their spread gives.
 
     ``heard_s`` is the whirr's last refined frame (:func:`end_of_tone`); in noise the fast end
     falls below the frames' SNR before the tone stops, so it is a lower bound. ``followed_s``
     follows the tone on along the coarse ``path`` (:func:`pipeline.analysis.pitch.continuation_end`;
     None where the path misses the tone), ``level_s`` finds where its band falls silent
-    (:func:`pipeline.analysis.pitch.level_end`; None without the contrast to tell). The end is
+    (:func:`pipeline.analysis.pitch.level_end`; None without the contrast to tell); both start
+    from the whirr's last frame at full level. The end is
     ``level_s`` where there is one (it needs no model of the pitch), else ``followed_s``; its
     1-sigma holds :func:`end_of_tone`'s, the chosen method's resolution and half the distance
     between ``level_s`` and ``followed_s``, in quadrature. Where neither sees the stop, the tone
-    fades into the noise somewhere between ``heard_s`` and the end of the file: the end is the
-    middle of that stretch, its 1-sigma half of it.
+    fades into the noise somewhere between ``heard_s`` and ``latest_s``, the end of the file or,
+    where the ``fit`` tells t0, t0 + 2 sigma if that is earlier (the pitch f = A (t0 - t)^-n
+    cannot rise past t0): the end is the middle of that stretch, its 1-sigma half of it.
 
     Returns
     -------
     dict
-        ``s``, ``err_s`` and ``methods`` (``{heard_s, followed_s, level_s}``), s.
+        ``s``, ``err_s`` and ``methods`` (``{heard_s, followed_s, level_s, latest_s}``), s.
     """
     from ..analysis.pitch import CONTINUATION_FRAMES, LEVEL_SMOOTH_S, continuation_end, level_end
 
     f_last = float(track.f[last])
-    heard_s, err_s = end_of_tone(track, last, window_s=track.cycles / f_last)
-    followed_s = continuation_end(recording.x, recording.sr, t_last=heard_s, path=path, hop_s=hop_s,
+    heard_s, full_s, err_s = end_of_tone(track, last, window_s=track.cycles / f_last)
+    followed_s = continuation_end(recording.x, recording.sr, t_last=full_s, path=path, hop_s=hop_s,
                                   cycles=track.cycles)
-    level_s = level_end(recording.x, recording.sr, t_last=heard_s, f_last=f_last)
+    level_s = level_end(recording.x, recording.sr, t_last=full_s, f_last=f_last)
+    latest_s = recording.x.size / recording.sr
+    if fit["n"] is not None and heard_s < fit["t0"] + 2.0 * fit["t0_err"] < latest_s:
+        latest_s = fit["t0"] + 2.0 * fit["t0_err"]
     terms = [err_s]
     if level_s is not None:
         end_s = level_s
@@ -119,12 +122,11 @@ def tone_end(recording, track, last, *, path, hop_s):
     elif followed_s is not None:
         end_s = followed_s
         terms.append(0.5 * CONTINUATION_FRAMES * hop_s)  # its running median's half-span
-    else:  # nothing sees the stop: the tone fades into the noise somewhere between heard_s and the file's end
-        latest = recording.x.size / recording.sr
-        end_s = 0.5 * (heard_s + latest)
-        terms.append(0.5 * (latest - heard_s))
+    else:  # nothing sees the stop: the tone fades into the noise somewhere between heard_s and latest_s
+        end_s = 0.5 * (heard_s + latest_s)
+        terms.append(0.5 * (latest_s - heard_s))
     return {"s": float(end_s), "err_s": float(np.hypot.reduce(terms)),
-            "methods": {"heard_s": heard_s, "followed_s": followed_s, "level_s": level_s}}
+            "methods": {"heard_s": heard_s, "followed_s": followed_s, "level_s": level_s, "latest_s": float(latest_s)}}
 
 
 def _fitted(track, found):
@@ -252,7 +254,7 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
     span = slice(found[0], found[1] + 1)
     t, f, f_err = track.t[span], track.f[span], track.f_err[span]
     finite = np.isfinite(f)
-    end = tone_end(recording, track, found[1], path=path, hop_s=settings["hop_s"])
+    end = tone_end(recording, track, found[1], path=path, hop_s=settings["hop_s"], fit=fit)
     summary = {
         "audio": {"path": str(audio), "sample_rate": recording.file_sr, "channels": recording.channels,
                   "frames": recording.frames, "duration_s": recording.duration_s, "subtype": recording.subtype,
