@@ -247,11 +247,12 @@ def cmd_fit(args):
     from .studies.fit import run_fit
 
     scene = load_scene(args.scene, params=args.params)
-    free = [key.strip() for key in args.free.split(",") if key.strip()]
-    summary = run_fit(Path(args.dir), scene, free, observable=args.observable, factor=args.factor,
+    summary = run_fit(Path(args.dir), scene, args.free, observable=args.observable, factor=args.factor,
                       out_dir=Path(args.output) if args.output else None,
                       progress=None if args.quiet else _print_progress)
     values = ", ".join(f"{name} = {p['value']:.5g} +- {p['err']:.2g}" for name, p in summary["parameters"].items())
+    if summary["verdict"] is not None:
+        print(f"fit: {summary['verdict']}")
     print(f"fit: {values}; residual rms {summary['residual_rms_hz']:.3g} Hz over {summary['frames']} frames, "
           f"{summary['simulations']} simulations -> {Path(args.output or args.dir) / 'fit.json'}")
 
@@ -497,11 +498,16 @@ def build_parser():
                                      "so that the model's frequency (the observable, times --factor) follows the "
                                      "track of 'euler-disk listen' in DIR, by least squares over the simulator; "
                                      "write fit.json (values, 1-sigma, correlation, residual), fit.npz, fit.png and "
-                                     "fit.html.")
+                                     "fit.html. With several --free, each hypothesis is fitted and ranked by the "
+                                     "Bayesian information criterion on the track's independent frames; the "
+                                     "preferred one is written, with the table of all and the verdict.")
     fit.add_argument("dir", metavar="DIR", help="output folder of 'euler-disk listen'")
     fit.add_argument("--scene", required=True, metavar="SCENE", help="scene name or YAML file that starts the fit")
-    fit.add_argument("--free", required=True, metavar="KEY.PATH[,KEY.PATH...]",
-                     help="scene values to fit, e.g. dissipation.d[1],initial.theta_deg (add offset_s to fit the clock offset too; default: the scene starts at the track's first frame)")
+    fit.add_argument("--free", required=True, action="append", metavar="KEY.PATH[,KEY.PATH...]",
+                     help="scene values to fit, e.g. dissipation.d[1],initial.theta_deg (add offset_s to fit the "
+                          "clock offset too; default: the scene starts at the track's first frame); KEY.PATH=VALUE "
+                          "holds a value for this fit only; repeat --free to compare hypotheses (which dissipation "
+                          "explains the track), ranked by the information criterion")
     fit.add_argument("--observable", default="precession", choices=("precession", "contact", "wobble"),
                      help="the motion's frequency the sound follows: precession |phi'|/2pi (default), contact "
                           "|psi'|/2pi, wobble (the steady motion's wobble: the line a pitch render plays)")

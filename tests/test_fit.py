@@ -15,7 +15,9 @@ from pipeline.io import read_json, read_npz, write_json, write_npz
 from pipeline.schema.errors import SceneError
 from pipeline.simulation import simulate
 from pipeline.stages.listen import run_listen
-from pipeline.studies.fit import MOTION_PERIODS, aligned_offset, correlation_frames, fit_scene, steady_wobble
+from pipeline.studies.fit import (
+    MOTION_PERIODS, aligned_offset, compare_fits, correlation_frames, fit_scene, parse_hypothesis, steady_wobble,
+)
 
 from conftest import REAL_DISKS, real_disk
 
@@ -124,6 +126,40 @@ def test_the_command_writes_the_fit_and_says_what_is_wrong(heard, tmp_path, caps
     assert "run 'euler-disk listen" in capsys.readouterr().err
     with pytest.raises(SceneError, match="--observable"):
         fit_scene(heard, toy(), ["dissipation.d[1]"], observable="pitch")
+
+
+def test_the_dissipation_that_made_the_track_is_the_one_that_explains_it(heard, tmp_path):
+    """The toy's track was made by d2 alone. Against the air layer alone it wins by far; against
+    rolling resistance (a moment delta Fz, nearly d2 where Fz ~ m g, but not along the same rate)
+    by the residuals' excess; adding the air to d2 buys less than the criterion charges for it
+    (its fitted viscosity is consistent with none), so the simpler hypothesis is preferred."""
+    start = toy(dissipation={"d": [0, 1.5 * D2, 0], "beta": 0, "air_viscosity": 1.8e-5, "rolling_resistance": 1e-6})
+    off = {"d": "dissipation.d[1]=0", "air": "dissipation.air_viscosity=0", "rolling": "dissipation.rolling_resistance=0"}
+    hypotheses = [f"dissipation.d[1],{off['air']},{off['rolling']}", f"dissipation.air_viscosity,{off['d']},{off['rolling']}",
+                  f"dissipation.rolling_resistance,{off['d']},{off['air']}",
+                  f"dissipation.d[1],dissipation.air_viscosity,{off['rolling']}"]
+    summary, _ = compare_fits(heard, start, hypotheses, factor=FACTOR)
+    rows = summary["hypotheses"]
+    assert summary["preferred"] == 0 and summary["verdict"].startswith(f"the track prefers {hypotheses[0]} over")
+    assert within(summary["parameters"]["dissipation.d[1]"], D2)
+    assert rows[1]["delta_bic"] > 1000 and rows[2]["delta_bic"] > 10     # "very strong"
+    assert 0 < rows[3]["delta_bic"] < 6                                   # the criterion's charge for a needless value
+    assert within(rows[3]["parameters"]["dissipation.air_viscosity"], 0.0, sigmas=1.0)
+    assert summary["noise"]["correlation_frames"] > 1  # the frames overlap
+    # the command line: --free repeated, one hypothesis each, and a pin that is not a number
+    scene = tmp_path / "start.yaml"
+    scene.write_text(yaml.safe_dump({**REAL_DISKS["toy"], "model": "rigid", "t_end": 200.0,
+                                     "initial": {"kind": "pseudosteady", "theta_deg": 20},
+                                     "dissipation": {"d": [0, 1.5 * D2, 0], "beta": 0, "air_viscosity": 1.8e-5}}))
+    assert main(["fit", str(heard), "--scene", str(scene), "--free", hypotheses[0], "--free", hypotheses[1],
+                 "--factor", "8", "-o", str(tmp_path / "out"), "-q"]) == 0
+    written = json.loads((tmp_path / "out" / "fit.json").read_text())
+    assert [row["spec"] for row in written["hypotheses"]] == hypotheses[:2] and written["preferred"] == 0
+    assert "Which hypothesis explains the track" in (tmp_path / "out" / "fit.html").read_text()
+    with pytest.raises(SceneError, match="not a number"):
+        parse_hypothesis("dissipation.d[1],dissipation.air_viscosity=none")
+    with pytest.raises(SceneError, match="frees no value"):
+        parse_hypothesis("dissipation.d[1]=0")
 
 
 def test_the_wobble_observable_is_the_linearized_steady_wobble_along_the_run():

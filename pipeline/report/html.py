@@ -294,7 +294,19 @@ def fit_page(summary, *, figure):
             f"residual rms {_fmt(summary['residual_rms_hz'])} Hz over {summary['frames']} frames, reduced chi-square "
             f"{_fmt(summary['chi2_reduced'])}, {summary['simulations']} simulations in {_fmt(summary['wall_s'], 3)} s.")
     scene = escape(summary["scene"])
+    compared = ""
+    if summary["verdict"] is not None:
+        def fitted(parameters):
+            return "; ".join(f"{escape(key)} = {_pm(p['value'], p['err'])}" for key, p in parameters.items())
+
+        cells = "".join(f"<tr><td>{escape(h['spec'])}</td><td>{fitted(h['parameters'])}</td>"
+                        f"<td>{_fmt(h['residual_rms_hz'])}</td><td>{_fmt(h['delta_bic'], 3)}</td></tr>"
+                        for h in summary["hypotheses"])
+        compared = ("<h2>Which hypothesis explains the track</h2><table><tr><th>hypothesis (--free)</th>"
+                    "<th>fitted</th><th>residual rms, Hz</th><th>information criterion over the preferred</th></tr>"
+                    f"{cells}</table><p class=\"note\">{escape(summary['verdict'][:1].upper() + summary['verdict'][1:])}; "
+                    "the fit below is the preferred one's.</p>")
     return _page(f"euler-disk fit: {scene}", f"<h1>Scene '{scene}' fitted to {escape(summary['listen'])}</h1>",
-                 "<table><tr><th>value</th><th>fitted</th><th>covariance 1-sigma</th><th>span spread</th>"
+                 compared + "<table><tr><th>value</th><th>fitted</th><th>covariance 1-sigma</th><th>span spread</th>"
                  f"<th>start</th></tr>{rows}</table><p class=\"note\">{note}</p>"
                  + _figures([(figure, "The measured track, the fitted model's as the frames see it, and the residuals")]))

@@ -104,6 +104,8 @@ HELD_S = 0.2
 DIFF_STEP = 1e-3
 #: The offset's name among the fitted values.
 OFFSET = "offset_s"
+#: Kass & Raftery's (1995) scale of the evidence a difference of the information criterion gives.
+EVIDENCE = ((10.0, "very strong"), (6.0, "strong"), (2.0, "positive"))
 DPI = 90
 
 
@@ -324,7 +326,8 @@ def fit_scene(listen_dir, scene, free, *, observable="precession", factor=1.0, p
                               "start": float(s)}
                        for name, v, e, c, w, s in zip(names, values, err, fit_err, spread, start)},
         "offset_s": {"value": float(values[-1]), "err": float(err[-1]), "fitted": fit_offset},
-        "residual_rms_hz": float(np.sqrt(np.mean((f_model - f) ** 2))), "chi2_reduced": chi2,
+        "residual_rms_hz": float(np.sqrt(np.mean((f_model - f) ** 2))), "chi2": float(np.sum(result.fun ** 2)),
+        "chi2_reduced": chi2,
         "residual_correlation_frames": correlated,
         "correlation": {"names": names, "matrix": correlation.tolist()},
         "frames": int(t.size), "simulations": count[0], "wall_s": time.perf_counter() - began,
@@ -334,9 +337,99 @@ def fit_scene(listen_dir, scene, free, *, observable="precession", factor=1.0, p
     return summary, {"t": t, "f": f, "f_err": f_err, "f_model": f_model, "residual_hz": f_model - f}
 
 
-def run_fit(listen_dir, scene, free, *, observable="precession", factor=1.0, out_dir=None, progress=None):
-    """:func:`fit_scene`, written to ``out_dir`` (default ``listen_dir``): fit.json (last), fit.npz,
-    fit.png and fit.html.
+def parse_hypothesis(spec):
+    """``(free, pinned)`` of one hypothesis, ``KEY[,KEY=VALUE...]``: a ``KEY`` is fitted, a
+    ``KEY=VALUE`` held at VALUE for this hypothesis only (``dissipation.d[1]=0``: this
+    dissipation off while another explains the track).
+
+    Raises
+    ------
+    SceneError
+        A pinned value that is not a number, or a hypothesis that frees nothing.
+    """
+    free, pinned = [], {}
+    for item in (part.strip() for part in spec.split(",")):
+        if not item:
+            continue
+        key, is_pin, value = (part.strip() for part in item.partition("="))
+        if not is_pin:
+            free.append(key)
+            continue
+        try:
+            pinned[key] = float(value)
+        except ValueError:
+            raise SceneError("--free", f"{item!r} holds {value!r}, not a number",
+                             "write KEY=VALUE with a number, e.g. dissipation.d[1]=0") from None
+    if not free:
+        raise SceneError("--free", f"{spec!r} frees no value", "name at least one KEY.PATH to fit")
+    return free, pinned
+
+
+def information_criterion(chi2, *, values, noise):
+    """The Bayesian information criterion ``chi2 / (s l) + k ln(N / l)`` of a fit of k ``values``
+    with ``chi2`` over its frames' 1-sigma, in the ``noise`` ``{frames: N, scale: s,
+    correlation_frames: l}`` of the closest fit (:func:`compare_fits`): the residuals' scale s is
+    its reduced chi-square where that exceeds 1 and their correlation length l, as the fit's
+    covariance counts them, so a value the criterion asks for is one the fit's 1-sigma tells apart
+    from its pinned value."""
+    independent = noise["frames"] / noise["correlation_frames"]
+    return float(chi2 / (noise["scale"] * noise["correlation_frames"]) + values * np.log(independent))
+
+
+def evidence(delta):
+    """Kass & Raftery's (1995) words for a difference of the information criterion."""
+    return next((words for floor, words in EVIDENCE if delta > floor), "not worth more than a bare mention")
+
+
+def compare_fits(listen_dir, scene, hypotheses, *, observable="precession", factor=1.0, progress=None):
+    """Fit each of ``hypotheses`` (:func:`parse_hypothesis` specs) and rank them by
+    :func:`information_criterion`, on the independent frames of the closest fit (the least chi-square
+    per degree of freedom: its residuals are the nearest to the frames' own noise; a worse one's are
+    correlated by its misfit, not by the frames).
+
+    Returns
+    -------
+    summary : dict
+        The preferred hypothesis's :func:`fit_scene` summary, with ``hypotheses`` (each: ``spec``,
+        ``free``, ``pinned``, ``parameters: {key: {value, err}}``, ``residual_rms_hz``, ``chi2``,
+        ``bic``, ``delta_bic``), ``noise`` (:func:`information_criterion`'s), ``preferred`` (its
+        index) and ``verdict`` (a sentence; None for one hypothesis).
+    tracks : dict of ndarray
+        The preferred fit's, as :func:`fit_scene`'s.
+    """
+    fits = []
+    for spec in hypotheses:
+        free, pinned = parse_hypothesis(spec)
+        start = _scene_with(scene.to_dict(), list(pinned), list(pinned.values()), scene.name) if pinned else scene
+        fits.append((spec, free, pinned, *fit_scene(listen_dir, start, free, observable=observable, factor=factor,
+                                                    progress=progress)))
+    closest = min((summary for *_, summary, _ in fits), key=lambda summary: summary["chi2_reduced"])
+    noise = {"frames": closest["frames"], "scale": max(closest["chi2_reduced"], 1.0),
+             "correlation_frames": closest["residual_correlation_frames"]}
+    rows = [{"spec": spec, "free": free, "pinned": pinned,
+             "parameters": {key: {"value": p["value"], "err": p["err"]} for key, p in summary["parameters"].items()},
+             "residual_rms_hz": summary["residual_rms_hz"], "chi2": summary["chi2"],
+             "chi2_reduced": summary["chi2_reduced"],
+             "bic": information_criterion(summary["chi2"], values=len(summary["parameters"]), noise=noise)}
+            for spec, free, pinned, summary, _ in fits]
+    order = sorted(range(len(rows)), key=lambda i: rows[i]["bic"])
+    for row in rows:
+        row["delta_bic"] = row["bic"] - rows[order[0]]["bic"]
+    best = rows[order[0]]
+    if len(rows) == 1:
+        verdict = None
+    else:
+        runner_up = rows[order[1]]
+        verdict = (f"the track prefers {best['spec']} over {runner_up['spec']}: the information criterion "
+                   f"{runner_up['delta_bic']:.3g} lower on {noise['frames'] / noise['correlation_frames']:.3g} independent frames "
+                   f"({evidence(runner_up['delta_bic'])})")
+    summary, tracks = fits[order[0]][3:]
+    return {**summary, "hypotheses": rows, "noise": noise, "preferred": order[0], "verdict": verdict}, tracks
+
+
+def run_fit(listen_dir, scene, hypotheses, *, observable="precession", factor=1.0, out_dir=None, progress=None):
+    """:func:`compare_fits` of the ``hypotheses`` (one or more ``KEY[,KEY=VALUE...]`` specs), written
+    to ``out_dir`` (default ``listen_dir``): fit.json (last), fit.npz, fit.png and fit.html.
 
     Returns
     -------
@@ -346,7 +439,8 @@ def run_fit(listen_dir, scene, free, *, observable="precession", factor=1.0, out
     from ..report import figures
     from ..report.html import fit_page
 
-    summary, tracks = fit_scene(listen_dir, scene, free, observable=observable, factor=factor, progress=progress)
+    summary, tracks = compare_fits(listen_dir, scene, hypotheses, observable=observable, factor=factor,
+                                   progress=progress)
     out_dir = prepare_output_dir(out_dir or listen_dir)
     with folder_lock(out_dir):
         write_npz(out_dir / "fit.npz", tracks)
