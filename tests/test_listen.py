@@ -62,10 +62,13 @@ def within(value, err, truth, sigmas=3.0):
 
 
 def test_the_known_exponent_end_and_finite_time_come_back(reference):
-    """Through harmonics stronger than the fundamental, reverberation, noise and the clatter."""
+    """Through harmonics stronger than the fundamental, reverberation, noise and the clatter. The
+    room's tail (decay RT60 / 13.8 = 22 ms) is read after the stop, and t0 corrected for its delay
+    of the track (it came 2.5 sigma late without)."""
     fit = reference["fit"]
     assert within(fit["n"], fit["n_err"], N) and fit["n_err"] < 0.02
-    assert within(fit["t0"], fit["t0_err"], T0_S) and fit["t0_err"] < 0.05
+    assert 0.6 < fit["room"]["tail_s"] / (0.3 / 13.8) < 1.5
+    assert within(fit["t0"], fit["t0_err"], T0_S, sigmas=2.0) and fit["t0_err"] < 0.05
     assert abs(reference["end_s"] - STOP_S) <= max(3 * reference["end_err_s"], 0.03)
     assert reference["track"]["f_end_hz"] == pytest.approx(F_STOP_HZ, rel=0.02)
     local = fit["local_exponent"]
@@ -110,7 +113,8 @@ def test_a_reverberant_room_does_not_carry_the_end_on(tmp_path):
     assert methods["followed_s"] > STOP_S + 0.1
     assert abs(summary["end_s"] - STOP_S) <= summary["end_err_s"] < 0.15
     fit = summary["fit"]
-    assert within(fit["n"], fit["n_err"], N) and within(fit["t0"], fit["t0_err"], T0_S)
+    assert 0.6 < fit["room"]["tail_s"] / (0.6 / 13.8) < 1.8  # read late, where the tail bends into the floor
+    assert within(fit["n"], fit["n_err"], N) and within(fit["t0"], fit["t0_err"], T0_S, sigmas=1.0)
 
 
 @pytest.mark.parametrize("snr_db", [0.0, -3.0])

@@ -70,6 +70,13 @@ CONTINUATION_LOOK_S = 5.0
 #: half-way to the floor after it, s, the least contrast between level and floor, dB, and the
 #: multiple of the last frame's pitch the band reaches up to (in harmonics: the pitch goes on rising).
 LEVEL_ON_S, LEVEL_SMOOTH_S, LEVEL_HOLD_S, LEVEL_CONTRAST_DB, LEVEL_TOP = 0.5, 0.05, 0.1, 10.0, 2.0
+#: The tail after the stop (:func:`tail_decay`): the power's smoothing, s; the stretch skipped
+#: after the stop (the band filter's own ring), s; the windows of its low envelope, s, and their
+#: percentile; how far above the floor it is read, dB; the fewest windows; how far it is read, s;
+#: the least contrast between the tone's level and the floor, dB.
+TAIL_SMOOTH_S, TAIL_SKIP_S, TAIL_WINDOW_S, TAIL_PERCENTILE, TAIL_FLOOR_DB, TAIL_POINTS, TAIL_LOOK_S = (
+    0.005, 0.005, 0.01, 20.0, 6.0, 4, 1.0)
+TAIL_CONTRAST_DB = 20.0
 
 
 @dataclass(frozen=True)
@@ -336,6 +343,66 @@ def continuation_end(x, sr, *, t_last, path, hop_s, cycles=CYCLES):
     return max(t_last, float(t[gone[0] - 1])) if gone.size else None
 
 
+def tone_band(x, sr, *, f_last):
+    """``x`` band-passed from 0.7 ``f_last`` to :data:`LEVEL_TOP` x the :data:`REFINED_HARMONICS`-th
+    harmonic of ``f_last`` (the tone's harmonics as its pitch goes on rising), or None where no
+    such band fits below Nyquist."""
+    lo, hi = 0.7 * f_last, min(0.45 * sr, 1.1 * LEVEL_TOP * REFINED_HARMONICS * f_last)
+    if not lo < hi:
+        return None
+    return signal.sosfiltfilt(signal.butter(4, [lo, hi], btype="band", fs=sr, output="sos"), x)
+
+
+def tail_decay(x, sr, *, stop_s, f_last):
+    """The decay time (power, 1/e) of what sounds on after the tone stops at ``stop_s``, s, or None.
+
+    A room (or the disk's own ringing) answers the tone with a tail h(tau) and so delays every
+    frame's pitch by the tail's energy centroid, between 0 (no tail) and its decay time (all tail,
+    exponential); :func:`pipeline.stages.listen.listen` corrects t0 by half of it, with half of it
+    as its 1-sigma. In :func:`tone_band` the power, smoothed over :data:`TAIL_SMOOTH_S`, is read
+    from :data:`TAIL_SKIP_S` after the stop as its :data:`TAIL_PERCENTILE` th percentile over
+    windows of :data:`TAIL_WINDOW_S` (a clatter's clicks lie above it; the percentile of the tail's
+    noise-like power runs parallel to its mean), down to :data:`TAIL_FLOOR_DB` above the floor
+    (the 10th percentile over :data:`TAIL_LOOK_S`, at least :data:`TAIL_CONTRAST_DB` below the
+    tone), and the decay is the Theil-Sen slope of that level in dB. On exponential tails of RT60
+    0.3, 0.6 and 1 s (decays of 22, 43 and 72 ms), with and without a clatter, it read 0.86-1.4 x
+    the decay, and 1.7 x from a stop found 25 ms late (read later, where the tail bends into the
+    floor): the correction's 1-sigma of half the decay holds the delay either way. None where
+    fewer than :data:`TAIL_POINTS` windows stand above the floor (no tail to read: a dry recording).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Signal sampled at ``sr`` Hz.
+    stop_s, f_last : float, keyword-only
+        When the tone stops, s, and its last fundamental, Hz.
+    """
+    from scipy.stats import theilslopes  # here: scipy.stats takes a third of a second to load
+
+    start, stop = max(0, int((stop_s - LEVEL_ON_S) * sr)), min(x.size, int((stop_s + TAIL_LOOK_S) * sr))
+    band = tone_band(x[start:stop], sr, f_last=f_last)
+    if band is None:
+        return None
+    power = ndimage.uniform_filter1d(band * band, max(1, int(TAIL_SMOOTH_S * sr)))
+    t = (start + np.arange(band.size)) / sr
+    on = np.median(power[(t > stop_s - LEVEL_ON_S) & (t < stop_s - TAIL_SKIP_S)]) if t[0] < stop_s - TAIL_SKIP_S else 0.0
+    after = t > stop_s
+    if not on > 0 or after.sum() < sr * TAIL_WINDOW_S * TAIL_POINTS:
+        return None
+    level = 10.0 * np.log10(power / on + 1e-30)
+    floor = np.percentile(level[after], 10)
+    if floor > -TAIL_CONTRAST_DB:  # the noise hides the tail's slope (at 10 dB SNR it read 0.09-0.5 s for 0.02 s)
+        return None
+    centres = np.arange(stop_s + TAIL_SKIP_S, t[-1] - 0.5 * TAIL_WINDOW_S, 0.2 * TAIL_WINDOW_S)
+    envelope = np.array([np.percentile(level[np.abs(t - c) < 0.5 * TAIL_WINDOW_S], TAIL_PERCENTILE) for c in centres])
+    below = np.flatnonzero(envelope < floor + TAIL_FLOOR_DB)
+    points = below[0] if below.size else envelope.size
+    if points < TAIL_POINTS:
+        return None
+    slope = theilslopes(envelope[:points], centres[:points])[0]  # dB/s
+    return float(-10.0 / np.log(10.0) / slope) if slope < 0 else None
+
+
 def level_end(x, sr, *, t_last, f_last):
     """Where the tone's band falls silent after its last refined frame, or None.
 
@@ -364,10 +431,9 @@ def level_end(x, sr, *, t_last, f_last):
         The time the band falls silent, s (>= ``t_last``).
     """
     start = max(0, int((t_last - LEVEL_ON_S - 4.0 * LEVEL_SMOOTH_S) * sr))
-    lo, hi = 0.7 * f_last, min(0.45 * sr, 1.1 * LEVEL_TOP * REFINED_HARMONICS * f_last)
-    if not lo < hi or x.size - start < 8 * int(LEVEL_SMOOTH_S * sr):
+    band = tone_band(x[start:], sr, f_last=f_last)
+    if band is None or band.size < 8 * int(LEVEL_SMOOTH_S * sr):
         return None
-    band = signal.sosfiltfilt(signal.butter(4, [lo, hi], btype="band", fs=sr, output="sos"), x[start:])
     power = ndimage.uniform_filter1d(band * band, max(1, int(LEVEL_SMOOTH_S * sr)))
     hop = max(1, int(0.1 * LEVEL_SMOOTH_S * sr))
     t = (start + np.arange(0, band.size, hop)) / sr

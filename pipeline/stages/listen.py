@@ -177,6 +177,24 @@ def with_bootstrap(fit, t, hz, hz_err):
     return out
 
 
+def with_room_delay(fit, recording, end, *, f_last):
+    """``fit`` with ``room`` and, where the tone's tail after its stop can be read
+    (:func:`pipeline.analysis.pitch.tail_decay`: a stop the band's level sees), t0 corrected for
+    the tail's delay of the track: half the tail's decay time, with half of it in quadrature in
+    ``t0_err`` (the delay, the tail's energy centroid, lies between none and the decay time).
+    ``room`` is ``{tail_s, delay_s, delay_err_s}`` or None."""
+    from ..analysis.pitch import tail_decay
+
+    tail = None
+    if fit["n"] is not None and end["methods"]["level_s"] is not None:
+        tail = tail_decay(recording.x, recording.sr, stop_s=end["s"], f_last=f_last)
+    if tail is None:
+        return {**fit, "room": None}
+    delay = 0.5 * tail
+    return {**fit, "t0": fit["t0"] - delay, "t0_err": float(np.hypot(fit["t0_err"], delay)),
+            "room": {"tail_s": tail, "delay_s": delay, "delay_err_s": delay}}
+
+
 def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
     """Track the whirr of the recording ``audio`` and fit its finite-time rise (no files written).
 
@@ -255,6 +273,7 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
     t, f, f_err = track.t[span], track.f[span], track.f_err[span]
     finite = np.isfinite(f)
     end = tone_end(recording, track, found[1], path=path, hop_s=settings["hop_s"], fit=fit)
+    fit = with_room_delay(fit, recording, end, f_last=float(track.f[found[1]]))
     summary = {
         "audio": {"path": str(audio), "sample_rate": recording.file_sr, "channels": recording.channels,
                   "frames": recording.frames, "duration_s": recording.duration_s, "subtype": recording.subtype,
@@ -272,7 +291,9 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
                                  f"comb contrast, or two harmonics agreeing within {AGREE_SIGMAS:g} sigma"),
                      "chirp_search": None if chirp is None else {k: v for k, v in chirp.items() if k != "path"},
                      "min_snr_db": 10 * math.log10(MIN_SNR), "voiced_contrast": VOICED_CONTRAST},
-        "skipped": {} if fit["n"] is not None else {"fit": "the whirr's track does not fit f = A (t0 - t)^-n"},
+        "skipped": ({"fit": "the whirr's track does not fit f = A (t0 - t)^-n"} if fit["n"] is None else
+                    {"room": "no tail after a stop the band's level sees: t0 is not corrected for a room"}
+                    if fit["room"] is None else {}),
         "version": package_version(),
     }
     return summary, recording, track, span
@@ -314,7 +335,8 @@ def run_listen(audio, out_dir, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S)
                                           window_s=max(0.05, 8.0 / summary["track"]["f_min_hz"]))
         write_png(spectrogram, out_dir / FIGURES[0][0], dpi=DPI)
         if summary["fit"]["n"] is not None:
-            write_png(figures.rise_on_log_axes(t, f, f_err, summary["fit"], title=Path(audio).name),
+            delay = summary["fit"]["room"]["delay_s"] if summary["fit"]["room"] else 0.0  # on t0's clock
+            write_png(figures.rise_on_log_axes(t - delay, f, f_err, summary["fit"], title=Path(audio).name),
                       out_dir / FIGURES[1][0], dpi=DPI)
         shown = FIGURES if summary["fit"]["n"] is not None else FIGURES[:1]
         href = os.path.relpath(Path(audio).resolve(), out_dir.resolve())
