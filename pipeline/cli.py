@@ -480,8 +480,10 @@ def build_parser():
 
     lis = sub.add_parser("listen", help="the rising pitch of a recording: track, end, finite-time fit, report page",
                          description="Track the fundamental of a spinning disk's whirr in AUDIO (any file soundfile "
-                                     "reads: WAV, FLAC, OGG; mono or multichannel, any rate), find where the tone "
-                                     "ends and fit f = A (t0 - t)^-n with its local exponent; write DIR/listen.json, "
+                                     "reads: WAV, FLAC, OGG; mono or multichannel, any rate), or of its power's "
+                                     "envelope where the disk is heard as a rattle, find where the tone ends and fit "
+                                     "f = A (t0 - t)^-n with its local exponent, t0 corrected for the room's delay; "
+                                     "write DIR/listen.json, "
                                      "DIR/listen.npz, DIR/tracks.csv, figures and DIR/listen.html.")
     lis.add_argument("audio", metavar="AUDIO", help="the recording")
     lis.add_argument("-o", "--output", metavar="DIR", help="output folder (default: reports/listen/<AUDIO name>)")

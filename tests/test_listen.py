@@ -45,6 +45,42 @@ def whirr(*, sr=16000, duration_s=9.5, snr_db=20.0, room=True, rt60_s=0.3, clatt
     return x / np.abs(x).max() * 0.5, sr
 
 
+#: The known rattle: impacts at f = A (t0 - t)^-n (Moffatt's air layer, n = 1/3) from 27 to 120 Hz.
+RATTLE_N, RATTLE_T0_S, RATTLE_STOP_S, RATTLE_STOP_HZ = 1.0 / 3.0, 9.0, 8.9, 120.0
+
+
+def rattle(*, kind="clicks", jitter=0.0, sr=16000, duration_s=9.5, snr_db=20.0, seed=0):
+    """An independent recording of a disk heard as a rattle, which holds no line at its rate: a
+    train of impacts at the rising rate, each ringing at 2 kHz for 2 ms (``kind="clicks"``; their
+    times jittered by ``jitter`` of a period), or band noise (1-4 kHz) whose power the rate
+    modulates by half (``"modulated"``); through a room (RT60 0.3 s, clicks only), a phone's
+    high-pass at 150 Hz, and white noise at ``snr_db``."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(duration_s * sr)) / sr
+    a = RATTLE_STOP_HZ * (RATTLE_T0_S - RATTLE_STOP_S) ** RATTLE_N
+    on = (t >= LEAD_S) & (t < RATTLE_STOP_S)
+    rate = np.where(on, a * (RATTLE_T0_S - np.minimum(t, RATTLE_STOP_S)) ** -RATTLE_N, 0.0)
+    phase = np.cumsum(rate) / sr
+    if kind == "clicks":
+        hits = np.flatnonzero(np.diff(np.floor(phase)) > 0)
+        hits = np.clip(hits + (rng.normal(0.0, jitter, hits.size) * sr / rate[hits]).astype(int), 0, t.size - 1)
+        x = np.zeros(t.size)
+        x[hits] = rng.uniform(0.5, 1.5, hits.size)
+        k = np.arange(int(0.02 * sr)) / sr
+        x = signal.fftconvolve(x, np.sin(2 * np.pi * 2000.0 * k) * np.exp(-k / 0.002))[:t.size]
+        tail = np.arange(int(0.3 * sr)) / sr
+        response = rng.standard_normal(tail.size) * np.exp(-6.9 * tail / 0.3)
+        response[0] = 20.0
+        x = signal.fftconvolve(x, response)[:t.size]
+    else:
+        carrier = signal.sosfilt(signal.butter(2, [1000.0, 4000.0], btype="band", fs=sr, output="sos"),
+                                 rng.standard_normal(t.size))
+        x = carrier * (1.0 + 0.5 * np.sin(2 * np.pi * phase)) * on
+    x = signal.sosfiltfilt(signal.butter(2, 150.0, btype="high", fs=sr, output="sos"), x)
+    x = x + rng.standard_normal(t.size) * np.std(x[on]) * 10 ** (-snr_db / 20)
+    return x / np.abs(x).max() * 0.5, sr
+
+
 def write(path, x, sr, **options):
     sf.write(str(path), x, sr, **options)
     return path
@@ -127,6 +163,22 @@ def test_in_noise_the_end_is_followed_past_the_last_frame_to_the_stop(snr_db, tm
     assert methods["heard_s"] < STOP_S - 0.15                   # the frames alone stop short
     assert methods["followed_s"] > methods["heard_s"] + 0.15
     assert abs(summary["end_s"] - STOP_S) <= 3 * summary["end_err_s"] and summary["end_err_s"] < 0.1
+
+
+@pytest.mark.parametrize("kind, jitter", [("clicks", 0.0), ("clicks", 0.02), ("modulated", 0.0)])
+def test_a_rattle_is_heard_at_its_rate_in_its_power_s_envelope(kind, jitter, tmp_path):
+    """The signal holds the impacts' comb from 150 Hz to 4 kHz and no line at their rate: its frames
+    locked on harmonics of it (190 -> 296 Hz for 27 -> 89, n 0.336 +- 0.025), and with a jitter of
+    2 % of a period, or as modulated noise, heard nothing. The envelope's fundamental is the rate."""
+    x, sr = rattle(kind=kind, jitter=jitter)
+    summary = listen(write(tmp_path / "rattle.wav", x, sr, subtype="PCM_16"), fmin_hz=15.0, fmax_hz=400.0)[0]
+    fit, track = summary["fit"], summary["track"]
+    assert summary["settings"]["heard_in"] == "envelope"
+    assert within(fit["n"], fit["n_err"], RATTLE_N) and fit["n_err"] < (0.05 if jitter else 0.02)
+    assert within(fit["t0"], fit["t0_err"], RATTLE_T0_S)
+    a = RATTLE_STOP_HZ * (RATTLE_T0_S - RATTLE_STOP_S) ** RATTLE_N
+    assert track["f_start_hz"] == pytest.approx(a * (RATTLE_T0_S - track["start_s"]) ** -RATTLE_N, rel=0.1)
+    assert abs(summary["end_s"] - RATTLE_STOP_S) <= 3 * summary["end_err_s"]
 
 
 def test_the_project_s_own_tone_is_heard_at_its_pitch(tmp_path):

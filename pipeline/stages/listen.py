@@ -44,6 +44,10 @@ CHIRP_FRAME_S = 0.3
 #: ...and the whirr along it may have gaps this long, s (at -20 dB its frames come and go; the
 #: path that holds them together was fitted to the whole of it).
 CHIRP_MAX_GAP_S = 1.0
+#: The envelope's lowest band edge, in multiples of --fmin (:class:`pipeline.audio.recording.Envelope`),
+#: and the ratio of the signal's pitch to the envelope's from which the signal's frames are taken to
+#: lie on a harmonic of the envelope's rate (:func:`_on_harmonics`).
+ENVELOPE_FROM, HARMONIC_RATIO = 4.0, 1.5
 
 
 def _settings(fmin_hz, fmax_hz, hop_s):
@@ -195,6 +199,80 @@ def with_room_delay(fit, recording, end, *, f_last):
             "room": {"tail_s": tail, "delay_s": delay, "delay_err_s": delay}}
 
 
+def _coarse(recording, *, fmin_hz, fmax_hz, hop_s, frame_s):
+    """:func:`pipeline.analysis.pitch.coarse_pitch` of ``recording.x``: ``(t, f0, contrast)``."""
+    from ..analysis.pitch import coarse_pitch
+
+    return coarse_pitch(recording.x, recording.sr, fmin=fmin_hz, fmax=fmax_hz, frame_s=frame_s,
+                        hop_s=max(2.0 * hop_s, 0.02))
+
+
+def _hear(recording, *, fmin_hz, fmax_hz, hop_s, frame_s, coarse=None):
+    """What the frames, and where they hear no determined rising whirr the chirp search
+    (:mod:`pipeline.analysis.chirp`), hear in ``recording.x`` (along ``coarse``, :func:`_coarse`'s,
+    where given).
+
+    Returns
+    -------
+    dict
+        ``rising`` (``(track, stretch, fit)`` of the rising whirr, or None), ``heard`` (``(track,
+        stretch)`` of the first whirr heard, rising or not, or None), ``path`` (the coarse path the
+        rising whirr was refined along), ``coarse`` (the frames' coarse path) and ``chirp`` (the
+        search's summary, or None where it did not run).
+    """
+    from ..analysis.pitch import CYCLES, LOW_SNR_CYCLES, VOICED_CONTRAST, harmonic_track, whirr
+    from ..analysis.chirp import chirp_search
+
+    options = {"fmin_hz": fmin_hz, "fmax_hz": fmax_hz, "hop_s": hop_s, "frame_s": frame_s}
+    coarse_t, coarse_f0, contrast = coarse if coarse is not None else _coarse(recording, **options)
+    # The default windows, and where they hear no rising whirr (a tone in noise) the longer ones,
+    # with which a frame is also a tone where two harmonics agree.
+    heard = rising = None
+    for cycles in (CYCLES, *LOW_SNR_CYCLES):
+        track = harmonic_track(recording.x, recording.sr, coarse_t=coarse_t, coarse_f0=coarse_f0, hop_s=hop_s,
+                               cycles=cycles)
+        tone = np.interp(track.t, coarse_t, contrast) >= VOICED_CONTRAST
+        if cycles != CYCLES:
+            tone |= track.agree
+        track = dataclasses.replace(track, f=np.where(tone, track.f, np.nan), f_err=np.where(tone, track.f_err, np.nan))
+        found = whirr(track)
+        if found is not None:
+            heard = heard or (track, found)
+            f_start, f_end = _stretch_ends(track, found)
+            if f_end > MIN_RISE * f_start:
+                rising = (track, found, _fitted(track, found))
+                break
+    path = coarse = (coarse_t, coarse_f0)
+    chirp = None
+    if rising is None or not _determined(rising[2]):  # no frame hears it well: the whole whirr may (analysis.chirp)
+        chirp = chirp_search(recording.x, recording.sr, fmin=fmin_hz, fmax=fmax_hz, frame_s=max(frame_s, CHIRP_FRAME_S),
+                             hop_s=max(2.0 * hop_s, 0.02))
+        along = _chirp_whirr(recording, chirp, hop_s) if chirp["heard"] else None
+        if along is not None and _better(along[2], None if rising is None else rising[2]):
+            rising, path = along, chirp["path"]
+    return {"rising": rising, "heard": heard, "path": path, "coarse": coarse, "chirp": chirp}
+
+
+def _better(fit, other):
+    """Whether ``fit`` tells its exponent better than ``other`` (None: no fit at all)."""
+    return fit["n"] is not None and (other is None or other["n"] is None or fit["n_err"] < other["n_err"])
+
+
+def _on_harmonics(signal_whirr, coarse):
+    """Whether the signal's whirr lies on harmonics of the envelope's pitch: at least
+    :data:`HARMONIC_RATIO` x the envelope's coarse path (:func:`_coarse`) over the frames where
+    that path is a tone. A click train's comb holds every multiple of its rate, and the signal's
+    frames may lock on one; its envelope's fundamental is the rate."""
+    from ..analysis.pitch import VOICED_CONTRAST
+
+    track, (first, last), _ = signal_whirr
+    coarse_t, coarse_f0, contrast = coarse
+    f = track.f[first:last + 1]
+    rate = np.interp(track.t[first:last + 1], coarse_t, np.where(contrast >= VOICED_CONTRAST, coarse_f0, np.nan))
+    both = np.isfinite(f) & np.isfinite(rate)
+    return bool(both.sum() >= 5 and np.median(f[both] / rate[both]) >= HARMONIC_RATIO)
+
+
 def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
     """Track the whirr of the recording ``audio`` and fit its finite-time rise (no files written).
 
@@ -216,49 +294,40 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
     """
     from ..analysis.pitch import (
         AGREE_SIGMAS, CYCLES, GRID_CENTS, HARMONICS, LOW_SNR_CYCLES, MIN_SNR, MIN_WHIRR_S, REFINED_HARMONICS,
-        VOICED_CONTRAST, coarse_pitch, harmonic_track, whirr,
+        VOICED_CONTRAST,
     )
-    from ..analysis.chirp import CHIRP_RATIO, chirp_search
+    from ..analysis.chirp import CHIRP_RATIO
     from ..audio.recording import read_recording
 
     settings = _settings(fmin_hz, fmax_hz, hop_s)
-    recording = read_recording(audio, top_hz=1.3 * REFINED_HARMONICS * fmax_hz, min_duration_s=MIN_PERIODS / fmin_hz)
+    recording = read_recording(audio, top_hz=1.3 * REFINED_HARMONICS * fmax_hz, min_duration_s=MIN_PERIODS / fmin_hz,
+                               envelope_from_hz=ENVELOPE_FROM * fmin_hz)
     fmax_hz = min(fmax_hz, recording.sr / (2.0 * 1.3))
     frame_s = float(np.clip(COARSE_PERIODS / fmin_hz, 0.05, 0.4))
-    coarse_t, coarse_f0, contrast = coarse_pitch(recording.x, recording.sr, fmin=fmin_hz, fmax=fmax_hz,
-                                                 frame_s=frame_s, hop_s=max(2.0 * hop_s, 0.02))
-    searched = (f"searched {fmin_hz:g}-{fmax_hz:g} Hz for a harmonic comb of {HARMONICS} standing "
+    searched = (f"searched {fmin_hz:g}-{fmax_hz:g} Hz, in the signal and in its power's envelope, for a harmonic "
+                f"comb of {HARMONICS} standing "
                 f"{VOICED_CONTRAST:g} robust sigma above the noise, refined on {REFINED_HARMONICS} harmonics at "
                 f"SNR >= {10 * math.log10(MIN_SNR):g} dB over {CYCLES:g} periods (then over "
                 f"{' and '.join(f'{c:g}' for c in LOW_SNR_CYCLES)}, or two harmonics agreeing within "
                 f"{AGREE_SIGMAS:g} sigma), for at least {MIN_WHIRR_S:g} s, and for a chirp f = A (t0 - t)^-n "
                 f"standing {CHIRP_RATIO:g} x above its time-reversed control")
-    # The default windows, and where they hear no rising whirr (a tone in noise) the longer ones,
-    # with which a frame is also a tone where two harmonics agree.
-    heard = None  # the first whirr heard, rising or not: (track, stretch)
-    rising = None  # the rising whirr: (track, stretch, fit)
-    for cycles in (CYCLES, *LOW_SNR_CYCLES):
-        track = harmonic_track(recording.x, recording.sr, coarse_t=coarse_t, coarse_f0=coarse_f0, hop_s=hop_s,
-                               cycles=cycles)
-        tone = np.interp(track.t, coarse_t, contrast) >= VOICED_CONTRAST
-        if cycles != CYCLES:
-            tone |= track.agree
-        track = dataclasses.replace(track, f=np.where(tone, track.f, np.nan), f_err=np.where(tone, track.f_err, np.nan))
-        found = whirr(track)
-        if found is not None:
-            heard = heard or (track, found)
-            f_start, f_end = _stretch_ends(track, found)
-            if f_end > MIN_RISE * f_start:
-                rising = (track, found, _fitted(track, found))
-                break
-    path = coarse_path = (coarse_t, coarse_f0)
-    chirp = None
-    if rising is None or not _determined(rising[2]):  # no frame hears it well: the whole whirr may (analysis.chirp)
-        chirp = chirp_search(recording.x, recording.sr, fmin=fmin_hz, fmax=fmax_hz, frame_s=max(frame_s, CHIRP_FRAME_S),
-                             hop_s=max(2.0 * hop_s, 0.02))
-        along = _chirp_whirr(recording, chirp, hop_s) if chirp["heard"] else None
-        if along is not None and (rising is None or along[2]["n_err"] < rising[2]["n_err"]):
-            rising, path = along, chirp["path"]
+    options = {"fmin_hz": fmin_hz, "fmax_hz": fmax_hz, "hop_s": hop_s, "frame_s": frame_s}
+    # The signal's own pitch, and its power's envelope's: a rattle's rate, where the signal holds
+    # no line at it or its frames lock on a harmonic of it.
+    signal_heard = _hear(recording, **options)
+    envelope = dataclasses.replace(recording, x=recording.envelope)
+    got, coarse, envelope_heard = signal_heard["rising"], None, None
+    if got is not None and _determined(got[2]):  # heard well: the envelope only where the frames are on a harmonic
+        coarse = _coarse(envelope, **options)
+    if coarse is None or _on_harmonics(got, coarse):
+        envelope_heard = _hear(envelope, coarse=coarse, **options)
+    alternative = None if envelope_heard is None else envelope_heard["rising"]
+    in_envelope = alternative is not None and (got is None or coarse is not None and _determined(alternative[2])
+                                               or coarse is None and _better(alternative[2], got[2]))
+    heard_in, chosen = ("envelope", envelope_heard) if in_envelope else ("signal", signal_heard)
+    recording = envelope if in_envelope else recording
+    rising, path, coarse_path, chirp = (chosen[key] for key in ("rising", "path", "coarse", "chirp"))
+    heard = signal_heard["heard"] or (envelope_heard or {}).get("heard")
     if rising is None:
         if heard is None:
             raise SceneError("AUDIO", f"{audio}: no rising tone found ({searched})",
@@ -286,6 +355,7 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
                   "rel_err_median": float(np.nanmedian(f_err / f))},
         "settings": {**settings, "coarse_frame_s": frame_s, "grid_cents": GRID_CENTS, "harmonics": HARMONICS,
                      "refined_harmonics": REFINED_HARMONICS, "cycles": track.cycles,
+                     "heard_in": heard_in,
                      "voicing": ("along the chirp search's path" if path is not coarse_path else
                                  "comb contrast" if track.cycles == CYCLES else
                                  f"comb contrast, or two harmonics agreeing within {AGREE_SIGMAS:g} sigma"),
@@ -329,7 +399,9 @@ def run_listen(audio, out_dir, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S)
         write_npz(out_dir / TRACKS, {"t": t, "f": f, "f_err": f_err, "f_harmonics": track.harmonics[:, span],
                                      "snr": track.snr[span]})
         write_csv(out_dir / PLOT, {"t": t, "f": f, "f_err": f_err})
-        spectrogram = figures.spectrogram(recording.x, recording.sr, title=Path(audio).name,
+        heard_in = summary["settings"]["heard_in"]
+        spectrogram = figures.spectrogram(recording.x, recording.sr, title=Path(audio).name + (
+                                              "" if heard_in == "signal" else ": its power's envelope, where the whirr is heard"),
                                           fmax=min(1.5 * summary["track"]["f_max_hz"] * REFINED_HARMONICS,
                                                    recording.sr / 2), overlays=[(t, f, "fundamental", "w-")],
                                           window_s=max(0.05, 8.0 / summary["track"]["f_min_hz"]))
