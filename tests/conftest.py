@@ -1,7 +1,9 @@
 import copy
 import warnings
 
+import numpy as np
 import pytest
+from scipy import signal
 
 from pipeline.scene import paper_scene, scene_from_dict
 
@@ -55,3 +57,31 @@ def real_disk(name, **changes):
 @pytest.fixture
 def scene_factory():
     return make_scene
+
+
+def rattle_of(rate, sr, *, kind="clicks", jitter=0.0, snr_db=20.0, rng):
+    """An independent recording of a disk heard as a rattle at ``rate`` (Hz per sample, 0 where
+    silent), which holds no line at that rate: a train of impacts, each ringing at 2 kHz for 2 ms
+    (``kind="clicks"``; their times jittered by ``jitter`` of a period), or band noise (1-4 kHz)
+    whose power the rate modulates by half (``"modulated"``); through a room (RT60 0.3 s, clicks
+    only), a phone's high-pass at 150 Hz, and white noise at ``snr_db``. Full scale 0.5."""
+    on = rate > 0
+    phase = np.cumsum(rate) / sr
+    if kind == "clicks":
+        hits = np.flatnonzero(np.diff(np.floor(phase)) > 0)
+        hits = np.clip(hits + (rng.normal(0.0, jitter, hits.size) * sr / rate[hits]).astype(int), 0, rate.size - 1)
+        x = np.zeros(rate.size)
+        x[hits] = rng.uniform(0.5, 1.5, hits.size)
+        k = np.arange(int(0.02 * sr)) / sr
+        x = signal.fftconvolve(x, np.sin(2 * np.pi * 2000.0 * k) * np.exp(-k / 0.002))[:rate.size]
+        tail = np.arange(int(0.3 * sr)) / sr
+        response = rng.standard_normal(tail.size) * np.exp(-6.9 * tail / 0.3)
+        response[0] = 20.0
+        x = signal.fftconvolve(x, response)[:rate.size]
+    else:
+        carrier = signal.sosfilt(signal.butter(2, [1000.0, 4000.0], btype="band", fs=sr, output="sos"),
+                                 rng.standard_normal(rate.size))
+        x = carrier * (1.0 + 0.5 * np.sin(2 * np.pi * phase)) * on
+    x = signal.sosfiltfilt(signal.butter(2, 150.0, btype="high", fs=sr, output="sos"), x)
+    x = x + rng.standard_normal(rate.size) * np.std(x[on]) * 10 ** (-snr_db / 20)
+    return x / np.abs(x).max() * 0.5

@@ -19,7 +19,7 @@ from pipeline.studies.fit import (
     MOTION_PERIODS, aligned_offset, compare_fits, correlation_frames, fit_scene, parse_hypothesis, steady_wobble,
 )
 
-from conftest import REAL_DISKS, real_disk
+from conftest import REAL_DISKS, rattle_of, real_disk
 
 #: The known toy: rigid, pivoting moment d2 only, from 20 deg; heard 8 times transposed, from LEAD_S.
 D2, THETA_DEG, FACTOR, LEAD_S = 1e-3, 20.0, 8.0, 0.5
@@ -41,6 +41,20 @@ def heard(tmp_path_factory):
     x = harmonic_tone(f, sr) * (f > 0) + 0.05 * np.random.default_rng(0).standard_normal(t.size)
     sf.write(str(out / "toy.wav"), 0.5 * x / np.abs(x).max(), sr)
     run_listen(out / "toy.wav", out, fmin_hz=40.0)
+    return out
+
+
+@pytest.fixture(scope="module")
+def rattled(tmp_path_factory):
+    """The toy's precession, 8 times transposed, as impacts ringing at 2 kHz through a room, a
+    phone's high-pass and noise (:func:`conftest.rattle_of`), listened to."""
+    out = tmp_path_factory.mktemp("rattle")
+    signals = simulate(toy(), fs=1000.0).signals
+    sr = 16000
+    t = np.arange(int((signals["t"][-1] + LEAD_S + 0.5) * sr)) / sr
+    rate = FACTOR * np.interp(t - LEAD_S, signals["t"], np.abs(signals["phidot"]) / (2 * np.pi), left=0.0, right=0.0)
+    sf.write(str(out / "rattle.wav"), rattle_of(rate, sr, rng=np.random.default_rng(0)), sr)
+    run_listen(out / "rattle.wav", out, fmin_hz=40.0)
     return out
 
 
@@ -68,6 +82,18 @@ def test_the_known_values_come_back_within_their_uncertainty(heard, free, start)
     names = summary["correlation"]["names"]
     matrix = np.array(summary["correlation"]["matrix"])
     assert names == [k for k in free] and np.allclose(np.diag(matrix), 1.0)
+
+
+def test_a_rattle_in_a_room_gives_the_dissipation_back(rattled):
+    """The closed loop through the rattle: listen hears the impacts' rate (in the signal or its
+    power's envelope), and the fit gives d2 back within its uncertainty."""
+    summary, _ = fit_scene(rattled, toy(dissipation={"d": [0, 1.5 * D2, 0], "beta": 0}), ["dissipation.d[1]"],
+                           factor=FACTOR)
+    d2 = summary["parameters"]["dissipation.d[1]"]
+    assert within(d2, D2) and d2["err"] < 0.1 * D2
+    heard = json.loads((rattled / "listen.json").read_text())
+    stop = simulate(toy(), fs=1000.0).t_stop + LEAD_S
+    assert abs(heard["end_s"] - stop) <= 3 * heard["end_err_s"]
 
 
 def test_the_heard_end_is_the_motion_s_end_within_its_uncertainty(heard):

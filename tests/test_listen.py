@@ -10,6 +10,8 @@ from pipeline.audio.synthesis import harmonic_tone
 from pipeline.cli import main
 from pipeline.stages.listen import listen, run_listen
 
+from conftest import rattle_of
+
 #: The known whirr: f = A (t0 - t)^-n from LEAD_S to STOP_S (file time), ending at F_STOP_HZ.
 N, T0_S, LEAD_S, STOP_S, F_STOP_HZ = 0.5, 9.0, 0.6, 8.6, 600.0
 
@@ -49,36 +51,13 @@ def whirr(*, sr=16000, duration_s=9.5, snr_db=20.0, room=True, rt60_s=0.3, clatt
 RATTLE_N, RATTLE_T0_S, RATTLE_STOP_S, RATTLE_STOP_HZ = 1.0 / 3.0, 9.0, 8.9, 120.0
 
 
-def rattle(*, kind="clicks", jitter=0.0, sr=16000, duration_s=9.5, snr_db=20.0, seed=0):
-    """An independent recording of a disk heard as a rattle, which holds no line at its rate: a
-    train of impacts at the rising rate, each ringing at 2 kHz for 2 ms (``kind="clicks"``; their
-    times jittered by ``jitter`` of a period), or band noise (1-4 kHz) whose power the rate
-    modulates by half (``"modulated"``); through a room (RT60 0.3 s, clicks only), a phone's
-    high-pass at 150 Hz, and white noise at ``snr_db``."""
-    rng = np.random.default_rng(seed)
+def rattle(*, kind="clicks", jitter=0.0, sr=16000, duration_s=9.5, seed=0):
+    """The known rattle from LEAD_S (:func:`conftest.rattle_of`, at 20 dB)."""
     t = np.arange(int(duration_s * sr)) / sr
     a = RATTLE_STOP_HZ * (RATTLE_T0_S - RATTLE_STOP_S) ** RATTLE_N
     on = (t >= LEAD_S) & (t < RATTLE_STOP_S)
     rate = np.where(on, a * (RATTLE_T0_S - np.minimum(t, RATTLE_STOP_S)) ** -RATTLE_N, 0.0)
-    phase = np.cumsum(rate) / sr
-    if kind == "clicks":
-        hits = np.flatnonzero(np.diff(np.floor(phase)) > 0)
-        hits = np.clip(hits + (rng.normal(0.0, jitter, hits.size) * sr / rate[hits]).astype(int), 0, t.size - 1)
-        x = np.zeros(t.size)
-        x[hits] = rng.uniform(0.5, 1.5, hits.size)
-        k = np.arange(int(0.02 * sr)) / sr
-        x = signal.fftconvolve(x, np.sin(2 * np.pi * 2000.0 * k) * np.exp(-k / 0.002))[:t.size]
-        tail = np.arange(int(0.3 * sr)) / sr
-        response = rng.standard_normal(tail.size) * np.exp(-6.9 * tail / 0.3)
-        response[0] = 20.0
-        x = signal.fftconvolve(x, response)[:t.size]
-    else:
-        carrier = signal.sosfilt(signal.butter(2, [1000.0, 4000.0], btype="band", fs=sr, output="sos"),
-                                 rng.standard_normal(t.size))
-        x = carrier * (1.0 + 0.5 * np.sin(2 * np.pi * phase)) * on
-    x = signal.sosfiltfilt(signal.butter(2, 150.0, btype="high", fs=sr, output="sos"), x)
-    x = x + rng.standard_normal(t.size) * np.std(x[on]) * 10 ** (-snr_db / 20)
-    return x / np.abs(x).max() * 0.5, sr
+    return rattle_of(rate, sr, kind=kind, jitter=jitter, rng=np.random.default_rng(seed)), sr
 
 
 def write(path, x, sr, **options):
