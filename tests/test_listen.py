@@ -81,6 +81,7 @@ def test_the_known_exponent_end_and_finite_time_come_back(reference):
     room's tail (decay RT60 / 13.8 = 22 ms) is read after the stop, and t0 corrected for its delay
     of the track (it came 2.5 sigma late without)."""
     fit = reference["fit"]
+    assert reference["settings"]["heard_in"] == "signal"  # its envelope beats at the pitch: no harmonic of it
     assert within(fit["n"], fit["n_err"], N) and fit["n_err"] < 0.02
     assert 0.6 < fit["room"]["tail_s"] / (0.3 / 13.8) < 1.5
     assert within(fit["t0"], fit["t0_err"], T0_S, sigmas=2.0) and fit["t0_err"] < 0.05
@@ -168,6 +169,7 @@ def test_the_project_s_own_tone_is_heard_at_its_pitch(tmp_path):
     path = write(tmp_path / "tone.wav", 0.5 * harmonic_tone(f, sr), sr)
     summary = run_listen(path, tmp_path / "out", fmin_hz=50.0)
     fit = summary["fit"]
+    assert summary["settings"]["heard_in"] == "signal"
     assert within(fit["n"], fit["n_err"], 1.0) and fit["n_err"] < 0.01
     assert within(fit["t0"], fit["t0_err"], 8.5)
     written = {p.name for p in (tmp_path / "out").iterdir()}

@@ -76,7 +76,7 @@ def end_of_tone(track, last, *, window_s):
     tone = np.flatnonzero(np.isfinite(track.f[:last + 1]))
     level = 20.0 * np.log10(np.maximum(track.amplitude[tone], 1e-30))
     full = next((tone[i] for i in range(tone.size - 1, END_FRAMES - 1, -1)
-                 if level[i] >= np.median(level[i - END_FRAMES:i]) - END_DROP_DB), tone[0])
+                 if level[i] >= np.median(level[i - END_FRAMES:i]) - END_DROP_DB), last)
     return float(track.t[last]), float(track.t[full]), float(np.hypot(0.5 * window_s, track.t[last] - track.t[full]))
 
 
@@ -94,9 +94,8 @@ def tone_end(recording, track, last, *, path, hop_s, fit):
     follows the tone on along the coarse ``path`` (:func:`pipeline.analysis.pitch.continuation_end`;
     None where the path misses the tone), ``level_s`` finds where its band falls silent
     (:func:`pipeline.analysis.pitch.level_end`; None without the contrast to tell); both start
-    from the whirr's last frame at full level. The end is
-    ``level_s`` where there is one (it needs no model of the pitch), else ``followed_s``; its
-    1-sigma holds :func:`end_of_tone`'s, the chosen method's resolution and half the distance
+    from the whirr's last frame at full level. The end is ``level_s`` where there is one (it
+    needs no model of the pitch), else ``followed_s``; its 1-sigma holds :func:`end_of_tone`'s, the chosen method's resolution and half the distance
     between ``level_s`` and ``followed_s``, in quadrature. Where neither sees the stop, the tone
     fades into the noise somewhere between ``heard_s`` and ``latest_s``, the end of the file or,
     where the ``fit`` tells t0, t0 + 2 sigma if that is earlier (the pitch f = A (t0 - t)^-n
