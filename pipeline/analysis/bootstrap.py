@@ -8,12 +8,12 @@ than that correlation (Kuensch, Ann. Stat. 17, 1217, 1989), and the spread of th
 fit's uncertainty with the correlation kept.
 """
 import numpy as np
-from scipy.optimize import curve_fit
 
 from .rise import _log_power_law
 
-#: Refits of the bootstrap, and the model evaluations each may take (from the fit's own values).
-RESAMPLES, REFIT_EVALUATIONS = 200, 200
+#: Refits of the bootstrap; the t0 grid of all refits (multiples of the fit's t0 - last frame),
+#: and the golden-section steps that refine each refit's t0 between its grid neighbours.
+RESAMPLES, T0_GRID, GOLDEN_STEPS = 200, np.geomspace(0.05, 20.0, 49), 40
 #: The block is this many correlation times of the residuals long (at least; n^(1/3) frames at least).
 BLOCK_CORRELATIONS = 4.0
 
@@ -51,8 +51,8 @@ def bootstrap_rise(t, hz, fit, *, hz_err=None, resamples=RESAMPLES, seed=0):
     -------
     dict
         ``n_err``, ``t0_err`` (s): the refits' standard deviations; ``correlation_frames``,
-        ``block_frames``, ``frames`` and ``resamples`` (the refits that converged). None when the
-        fit has no ``n`` or under 10 refits converge.
+        ``block_frames``, ``frames`` and ``resamples`` (the refits whose t0 lies inside the grid
+        of :func:`refit_power_law`). None when the fit has no ``n`` or under 10 refits do.
     """
     if fit.get("n") is None:
         return None
@@ -70,22 +70,72 @@ def bootstrap_rise(t, hz, fit, *, hz_err=None, resamples=RESAMPLES, seed=0):
     block = int(min(tu.size, max(np.ceil(BLOCK_CORRELATIONS * correlation), np.ceil(tu.size ** (1 / 3)))))
     rng = np.random.default_rng(seed)
     blocks = int(np.ceil(tu.size / block))
-    start = (np.log(fit["A"]), fit["n"], fit["t0"])   # each refit starts from the fit: a few iterations
-    duration = max(tu[-1] - tu[0], 1e-3)
-    bounds = ((-np.inf, 0.0, tu[-1] + 1e-9 * max(duration, 1.0)), (np.inf, 10.0, tu[-1] + 100.0 * duration))
-    values = []
-    for _ in range(resamples):
-        starts = rng.integers(0, tu.size - block + 1, blocks)
-        drawn = np.concatenate([residuals[s:s + block] for s in starts])[:tu.size] * sigma
-        try:
-            popt, _ = curve_fit(_log_power_law, tu, model + drawn, p0=start, sigma=sigma, bounds=bounds,
-                                max_nfev=REFIT_EVALUATIONS)
-        except (RuntimeError, ValueError):
-            continue
-        values.append(popt[1:])
+    drawn = np.array([np.concatenate([residuals[s:s + block] for s in rng.integers(0, tu.size - block + 1, blocks)])
+                      [:tu.size] for _ in range(resamples)])
+    n, t0 = refit_power_law(tu, model + drawn * sigma, 1.0 / sigma ** 2, ahead_s=fit["t0"] - tu[-1])
+    good = np.isfinite(n) & np.isfinite(t0)
+    values = np.c_[n[good], t0[good]]
     if len(values) < 10:
         return None
-    values = np.array(values)
     return {"n_err": float(np.std(values[:, 0], ddof=1)), "t0_err": float(np.std(values[:, 1], ddof=1)),
             "correlation_frames": correlation, "block_frames": block, "frames": int(tu.size),
             "resamples": int(len(values))}
+
+
+def _profile(t, y, w, t0):
+    """The weighted least squares of ``y = log A - n log(t0 - t)`` at each refit's own ``t0``
+    (linear in log A and n): ``(chi2, n)``, each of shape (refits,). ``y`` is (refits, frames),
+    ``t0`` (refits,) or a scalar."""
+    x = np.log(np.maximum(np.atleast_1d(t0)[:, None] - t[None, :], 1e-300))
+    sw, swx, swxx = w.sum(), (w * x).sum(axis=1), (w * x * x).sum(axis=1)
+    swy, swxy = (w * y).sum(axis=1), (w * x * y).sum(axis=1)
+    det = sw * swxx - swx ** 2
+    slope = (sw * swxy - swx * swy) / det  # d y / d x = -n
+    log_a = (swy - slope * swx) / sw
+    chi2 = (w * (y - log_a[:, None] - slope[:, None] * x) ** 2).sum(axis=1)
+    return chi2, -slope
+
+
+def refit_power_law(t, y, w, *, ahead_s):
+    """The least-squares ``n`` and ``t0`` of ``y = log A - n log(t0 - t)`` on every row of ``y``.
+
+    Variable projection: for a given t0 the law is linear in log A and n, so each refit is a
+    search over t0 alone, on the grid :data:`T0_GRID` x ``ahead_s`` past the last frame, then by
+    golden section between the best grid point's neighbours. All rows at once, where the refits
+    by ``curve_fit`` took 19 ms each.
+
+    Parameters
+    ----------
+    t : ndarray, shape (frames,)
+        Frame times, s (increasing).
+    y : ndarray, shape (refits, frames)
+        Log frequencies.
+    w : ndarray, shape (frames,)
+        Weights, 1 / sigma^2 of each log frequency.
+    ahead_s : float, keyword-only
+        The fit's t0 less the last frame's time, s: the grid's scale.
+
+    Returns
+    -------
+    n, t0 : ndarray, shape (refits,)
+        NaN where the best t0 is the grid's end (no minimum inside it).
+    """
+    t0_grid = t[-1] + max(ahead_s, 1e-6) * T0_GRID
+    chi2 = np.array([_profile(t, y, w, t0)[0] for t0 in t0_grid]).T  # (refits, grid)
+    best = np.argmin(chi2, axis=1)
+    lo, hi = t0_grid[np.maximum(best - 1, 0)], t0_grid[np.minimum(best + 1, t0_grid.size - 1)]
+    ratio = 0.5 * (np.sqrt(5.0) - 1.0)
+    a, b = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+    fa, fb = _profile(t, y, w, a)[0], _profile(t, y, w, b)[0]
+    for _ in range(GOLDEN_STEPS):
+        left = fa < fb  # the minimum lies in [lo, b]: b's left neighbour a stays, as the new b
+        hi, lo = np.where(left, b, hi), np.where(left, lo, a)
+        kept, f_kept = np.where(left, a, b), np.where(left, fa, fb)
+        new = np.where(left, hi - ratio * (hi - lo), lo + ratio * (hi - lo))
+        f_new = _profile(t, y, w, new)[0]
+        a, fa = np.where(left, new, kept), np.where(left, f_new, f_kept)
+        b, fb = np.where(left, kept, new), np.where(left, f_kept, f_new)
+    t0 = 0.5 * (lo + hi)
+    n = _profile(t, y, w, t0)[1]
+    inside = (best > 0) & (best < t0_grid.size - 1)
+    return np.where(inside, n, np.nan), np.where(inside, t0, np.nan)
