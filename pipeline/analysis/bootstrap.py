@@ -51,8 +51,8 @@ def bootstrap_rise(t, hz, fit, *, hz_err=None, resamples=RESAMPLES, seed=0):
     -------
     dict
         ``n_err``, ``t0_err`` (s): the refits' standard deviations; ``correlation_frames``,
-        ``block_frames``, ``frames`` and ``resamples`` (the refits whose t0 lies inside the grid
-        of :func:`refit_power_law`). None when the fit has no ``n`` or under 10 refits do.
+        ``block_frames``, ``frames`` and ``resamples`` (the refits with finite values). None when
+        the fit has no ``n`` or under 10 refits have them.
     """
     if fit.get("n") is None:
         return None
@@ -118,7 +118,8 @@ def refit_power_law(t, y, w, *, ahead_s):
     Returns
     -------
     n, t0 : ndarray, shape (refits,)
-        NaN where the best t0 is the grid's end (no minimum inside it).
+        Where the least squares lie beyond the grid, at its end (the spread of such refits is
+        then a lower bound, as where ``curve_fit`` stopped at its bounds).
     """
     t0_grid = t[-1] + max(ahead_s, 1e-6) * T0_GRID
     chi2 = np.array([_profile(t, y, w, t0)[0] for t0 in t0_grid]).T  # (refits, grid)
@@ -136,6 +137,4 @@ def refit_power_law(t, y, w, *, ahead_s):
         a, fa = np.where(left, new, kept), np.where(left, f_new, f_kept)
         b, fb = np.where(left, kept, new), np.where(left, f_kept, f_new)
     t0 = 0.5 * (lo + hi)
-    n = _profile(t, y, w, t0)[1]
-    inside = (best > 0) & (best < t0_grid.size - 1)
-    return np.where(inside, n, np.nan), np.where(inside, t0, np.nan)
+    return _profile(t, y, w, t0)[1], t0
