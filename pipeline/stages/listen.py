@@ -224,8 +224,9 @@ def _hear(recording, *, fmin_hz, fmax_hz, hop_s, frame_s, coarse=None):
 
     options = {"fmin_hz": fmin_hz, "fmax_hz": fmax_hz, "hop_s": hop_s, "frame_s": frame_s}
     coarse_t, coarse_f0, contrast = coarse if coarse is not None else _coarse(recording, **options)
-    # The default windows, and where they hear no rising whirr (a tone in noise) the longer ones,
-    # with which a frame is also a tone where two harmonics agree.
+    # The default windows, and where they hear no rising whirr that tells its exponent (a tone in
+    # noise, or in a reverberant room, where the comb's contrast flickers about its threshold) the
+    # longer ones, with which a frame is also a tone where two harmonics agree; the best told is kept.
     heard = rising = None
     for cycles in (CYCLES, *LOW_SNR_CYCLES):
         track = harmonic_track(recording.x, recording.sr, coarse_t=coarse_t, coarse_f0=coarse_f0, hop_s=hop_s,
@@ -239,8 +240,10 @@ def _hear(recording, *, fmin_hz, fmax_hz, hop_s, frame_s, coarse=None):
             heard = heard or (track, found)
             f_start, f_end = _stretch_ends(track, found)
             if f_end > MIN_RISE * f_start:
-                rising = (track, found, _fitted(track, found))
-                break
+                candidate = (track, found, _fitted(track, found))
+                rising = candidate if rising is None or _better(candidate[2], rising[2]) else rising
+                if _determined(rising[2]):
+                    break
     path = coarse = (coarse_t, coarse_f0)
     chirp = None
     if rising is None or not _determined(rising[2]):  # no frame hears it well: the whole whirr may (analysis.chirp)
