@@ -133,6 +133,30 @@ def test_a_reverberant_room_does_not_carry_the_end_on(tmp_path):
     assert within(fit["n"], fit["n_err"], N) and within(fit["t0"], fit["t0_err"], T0_S, sigmas=1.0)
 
 
+@pytest.mark.parametrize("direct, seed", [(20.0, 0), (5.0, 1)])
+def test_a_room_s_fade_is_no_stop(direct, seed, tmp_path):
+    """A pure tone rising slowly (337 -> 892 Hz over 10.5 s, n = 1/3) in a room of RT60 0.8 s: the
+    room's response fades it for a while, the frames lose it and the band's power halves, 3-5.6 s
+    before it stops (the end was 5.6 s early at 0.04 s, 127 sigma, on the first). The coarse path
+    still follows the whirr's law there, which contradicts that stop."""
+    rng = np.random.default_rng(seed)
+    sr, n, t0, stop = 16000, 1.0 / 3.0, 11.3, 10.7
+    t = np.arange(int(11.8 * sr)) / sr
+    on = (t >= 0.25) & (t < stop)
+    x = np.sin(2 * np.pi * np.cumsum(892.0 * ((t0 - np.minimum(t, stop)) / (t0 - stop)) ** -n) / sr) * on
+    tail = np.arange(int(0.8 * sr)) / sr
+    response = rng.standard_normal(tail.size) * np.exp(-6.9 * tail / 0.8)
+    response[0] = direct
+    x = signal.fftconvolve(x, response)[:t.size]
+    x = x + rng.standard_normal(t.size) * np.std(x[on]) * 0.1
+    summary = listen(write(tmp_path / "fade.wav", x / np.abs(x).max() * 0.5, sr, subtype="PCM_16"),
+                     fmin_hz=150.0, fmax_hz=1800.0)[0]
+    methods = summary["end_methods"]
+    assert "level_s" in methods["contradicted"] and methods["level_s"] < stop - 2.0
+    assert abs(summary["end_s"] - stop) <= 3 * summary["end_err_s"]
+    assert within(summary["fit"]["n"], summary["fit"]["n_err"], n)
+
+
 @pytest.mark.parametrize("snr_db", [0.0, -3.0])
 def test_in_noise_the_end_is_followed_past_the_last_frame_to_the_stop(snr_db, tmp_path):
     """The fast end falls below the frames' SNR before the tone stops (0.2 s early at 0 dB, 1 s at

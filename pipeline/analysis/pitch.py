@@ -77,6 +77,10 @@ LEVEL_ON_S, LEVEL_SMOOTH_S, LEVEL_HOLD_S, LEVEL_CONTRAST_DB, LEVEL_TOP = 0.5, 0.
 TAIL_SMOOTH_S, TAIL_SKIP_S, TAIL_WINDOW_S, TAIL_PERCENTILE, TAIL_FLOOR_DB, TAIL_POINTS, TAIL_LOOK_S = (
     0.005, 0.005, 0.01, 20.0, 6.0, 4, 1.0)
 TAIL_CONTRAST_DB = 20.0
+#: The whirr has stopped where the coarse path is off it for this long, s (:func:`voiced_end`),
+#: on it meaning within this relative band of its law; a stop claimed this much or more before
+#: the coarse path's last frame on it is contradicted, s.
+VOICED_GAP_S, VOICED_BAND, VOICED_SLACK_S = 1.0, 0.1, 0.5
 
 
 @dataclass(frozen=True)
@@ -341,6 +345,30 @@ def continuation_end(x, sr, *, t_last, path, hop_s, cycles=CYCLES):
         return None
     gone = np.flatnonzero(~heard & ~known)
     return max(t_last, float(t[gone[0] - 1])) if gone.size else None
+
+
+def voiced_end(t, f0, contrast, *, t_from, law):
+    """The last coarse frame on the whirr before the first stretch of :data:`VOICED_GAP_S` without
+    one, from ``t_from`` on, s; None where that stretch starts at ``t_from``.
+
+    A frame is on the whirr where the coarse path is a tone (:data:`VOICED_CONTRAST`) within
+    :data:`VOICED_BAND` of the whirr's law ``(A, n, t0)``, f = A (t0 - t)^-n, before t0: a tone
+    that the refined frames lose (a room's fades) goes on rising along it here, where a clatter
+    or a room's tail after the stop, however tonal, does not.
+    """
+    a, n, t0 = law
+    ahead = t0 - t
+    on_law = np.zeros(t.size, dtype=bool)
+    rising = ahead > 0
+    on_law[rising] = np.abs(np.log(f0[rising] / (a * ahead[rising] ** -n))) < np.log1p(VOICED_BAND)
+    voiced = (contrast >= VOICED_CONTRAST) & on_law & (t >= t_from)
+    hop = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    gap = max(1, int(round(VOICED_GAP_S / hop)))
+    silent = ndimage.minimum_filter1d((~voiced).astype(np.int8), gap, origin=-(gap // 2)) > 0  # none for gap from here
+    after = np.flatnonzero(silent & (t >= t_from))
+    first = after[0] if after.size else t.size
+    last = np.flatnonzero(voiced[:first])
+    return float(t[last[-1]]) if last.size else None
 
 
 def tone_band(x, sr, *, f_last):

@@ -86,7 +86,7 @@ def _stretch_ends(track, found):
     return _ends(f[np.isfinite(f)])
 
 
-def tone_end(recording, track, last, *, path, hop_s, fit):
+def tone_end(recording, track, last, *, path, voicing, hop_s, fit):
     """When the whirr stops, by three methods, and the estimate with the uncertainty their spread gives.
 
     ``heard_s`` is the whirr's last refined frame (:func:`end_of_tone`); in noise the fast end
@@ -96,25 +96,39 @@ def tone_end(recording, track, last, *, path, hop_s, fit):
     (:func:`pipeline.analysis.pitch.level_end`; None without the contrast to tell); both start
     from the whirr's last frame at full level. The end is ``level_s`` where there is one (it
     needs no model of the pitch), else ``followed_s``; its 1-sigma holds :func:`end_of_tone`'s, the chosen method's resolution and half the distance
-    between ``level_s`` and ``followed_s``, in quadrature. Where neither sees the stop, the tone
-    fades into the noise somewhere between ``heard_s`` and ``latest_s``, the end of the file or,
-    where the ``fit`` tells t0, t0 + 2 sigma if that is earlier (the pitch f = A (t0 - t)^-n
-    cannot rise past t0): the end is the middle of that stretch, its 1-sigma half of it.
+    between ``level_s`` and ``followed_s`` (or, where ``level_s`` was contradicted, between
+    ``followed_s`` and ``voiced_s``), in quadrature. ``voiced_s`` is the coarse path's last
+    tone frame on the ``fit``'s law (:func:`pipeline.analysis.pitch.voiced_end`, on ``voicing``:
+    its times, pitch and contrast; None without a fit): a stop claimed :data:`pipeline.analysis.pitch.VOICED_SLACK_S` or more before it is
+    contradicted (a room's fade that the band's level took for silence) and not used. Where no
+    method sees the stop, the tone fades into the noise somewhere between the last moment it is
+    heard (``heard_s``, or ``voiced_s`` if later) and ``latest_s``, the end of the file or, where
+    the ``fit`` tells t0, t0 + 2 sigma if that is earlier (the pitch f = A (t0 - t)^-n cannot
+    rise past t0): the end is the middle of that stretch, its 1-sigma half of it.
 
     Returns
     -------
     dict
-        ``s``, ``err_s`` and ``methods`` (``{heard_s, followed_s, level_s, latest_s}``), s.
+        ``s``, ``err_s`` and ``methods`` (``{heard_s, followed_s, level_s, voiced_s, latest_s}``,
+        s, and ``contradicted``: the names of the methods ``voiced_s`` contradicts).
     """
-    from ..analysis.pitch import CONTINUATION_FRAMES, LEVEL_SMOOTH_S, continuation_end, level_end
+    from ..analysis.pitch import (
+        CONTINUATION_FRAMES, LEVEL_SMOOTH_S, VOICED_SLACK_S, continuation_end, level_end, voiced_end,
+    )
 
     f_last = float(track.f[last])
     heard_s, full_s, err_s = end_of_tone(track, last, window_s=track.cycles / f_last)
     followed_s = continuation_end(recording.x, recording.sr, t_last=full_s, path=path, hop_s=hop_s,
                                   cycles=track.cycles)
     level_s = level_end(recording.x, recording.sr, t_last=full_s, f_last=f_last)
+    voiced_s = None if fit["n"] is None else voiced_end(*voicing, t_from=full_s, law=(fit["A"], fit["n"], fit["t0"]))
+    lower_s = heard_s if voiced_s is None else max(heard_s, voiced_s)
+    claimed = {"level_s": level_s, "followed_s": followed_s}
+    contradicted = [name for name, value in claimed.items()
+                    if value is not None and voiced_s is not None and value < voiced_s - VOICED_SLACK_S]
+    level_s, followed_s = (None if name in contradicted else value for name, value in claimed.items())
     latest_s = recording.x.size / recording.sr
-    if fit["n"] is not None and heard_s < fit["t0"] + 2.0 * fit["t0_err"] < latest_s:
+    if fit["n"] is not None and lower_s < fit["t0"] + 2.0 * fit["t0_err"] < latest_s:
         latest_s = fit["t0"] + 2.0 * fit["t0_err"]
     terms = [err_s]
     if level_s is not None:
@@ -125,11 +139,14 @@ def tone_end(recording, track, last, *, path, hop_s, fit):
     elif followed_s is not None:
         end_s = followed_s
         terms.append(0.5 * CONTINUATION_FRAMES * hop_s)  # its running median's half-span
-    else:  # nothing sees the stop: the tone fades into the noise somewhere between heard_s and latest_s
-        end_s = 0.5 * (heard_s + latest_s)
-        terms.append(0.5 * (latest_s - heard_s))
+        if contradicted:  # a room's fade fooled the level: its tail may carry the path on past the stop
+            terms.append(0.5 * abs(followed_s - voiced_s))
+    else:  # nothing sees the stop: the tone fades into the noise somewhere between lower_s and latest_s
+        end_s = 0.5 * (lower_s + latest_s)
+        terms.append(0.5 * (latest_s - lower_s))
     return {"s": float(end_s), "err_s": float(np.hypot.reduce(terms)),
-            "methods": {"heard_s": heard_s, "followed_s": followed_s, "level_s": level_s, "latest_s": float(latest_s)}}
+            "methods": {"heard_s": heard_s, **claimed, "voiced_s": voiced_s, "latest_s": float(latest_s),
+                        "contradicted": contradicted}}
 
 
 def _fitted(track, found):
@@ -216,8 +233,8 @@ def _hear(recording, *, fmin_hz, fmax_hz, hop_s, frame_s, coarse=None):
     dict
         ``rising`` (``(track, stretch, fit)`` of the rising whirr, or None), ``heard`` (``(track,
         stretch)`` of the first whirr heard, rising or not, or None), ``path`` (the coarse path the
-        rising whirr was refined along), ``coarse`` (the frames' coarse path) and ``chirp`` (the
-        search's summary, or None where it did not run).
+        rising whirr was refined along), ``coarse`` (the frames' coarse path), ``voicing`` (its
+        times, pitch and contrast) and ``chirp`` (the search's summary, or None where it did not run).
     """
     from ..analysis.pitch import CYCLES, LOW_SNR_CYCLES, VOICED_CONTRAST, harmonic_track, whirr
     from ..analysis.chirp import chirp_search
@@ -252,7 +269,8 @@ def _hear(recording, *, fmin_hz, fmax_hz, hop_s, frame_s, coarse=None):
         along = _chirp_whirr(recording, chirp, hop_s) if chirp["heard"] else None
         if along is not None and _better(along[2], None if rising is None else rising[2]):
             rising, path = along, chirp["path"]
-    return {"rising": rising, "heard": heard, "path": path, "coarse": coarse, "chirp": chirp}
+    return {"rising": rising, "heard": heard, "path": path, "coarse": coarse, "chirp": chirp,
+            "voicing": (coarse_t, coarse_f0, contrast)}
 
 
 def _better(fit, other):
@@ -328,7 +346,7 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
                                                or coarse is None and _better(alternative[2], got[2]))
     heard_in, chosen = ("envelope", envelope_heard) if in_envelope else ("signal", signal_heard)
     recording = envelope if in_envelope else recording
-    rising, path, coarse_path, chirp = (chosen[key] for key in ("rising", "path", "coarse", "chirp"))
+    rising, path, coarse_path, chirp, voicing = (chosen[key] for key in ("rising", "path", "coarse", "chirp", "voicing"))
     heard = signal_heard["heard"] or (envelope_heard or {}).get("heard")
     if rising is None:
         if heard is None:
@@ -343,7 +361,7 @@ def listen(audio, *, fmin_hz=FMIN_HZ, fmax_hz=FMAX_HZ, hop_s=HOP_S):
     span = slice(found[0], found[1] + 1)
     t, f, f_err = track.t[span], track.f[span], track.f_err[span]
     finite = np.isfinite(f)
-    end = tone_end(recording, track, found[1], path=path, hop_s=settings["hop_s"], fit=fit)
+    end = tone_end(recording, track, found[1], path=path, voicing=voicing, hop_s=settings["hop_s"], fit=fit)
     fit = with_room_delay(fit, recording, end, f_last=float(track.f[found[1]]))
     summary = {
         "audio": {"path": str(audio), "sample_rate": recording.file_sr, "channels": recording.channels,
