@@ -76,15 +76,15 @@ class Recording:
 class Envelope:
     """The modulation of a signal's power, block by block: the sum over octave bands from
     ``from_hz`` to :data:`ENVELOPE_TOP` of Nyquist of each band's power over its running mean
-    (:data:`ENVELOPE_ADAPT_S`), low-passed by ``sos`` and decimated by ``factor`` with the signal.
-    Its filters' states carry from block to block, so memory is one block's."""
+    (:data:`ENVELOPE_ADAPT_S`), low-passed by ``sos`` (the signal's anti-aliasing filter, to be
+    decimated with it). Its filters' states carry from block to block, so memory is one block's."""
 
-    def __init__(self, sr, *, from_hz, factor, sos):
+    def __init__(self, sr, *, from_hz, sos):
         edges = from_hz * 2.0 ** np.arange(0, 32)
         edges = edges[edges <= ENVELOPE_TOP * 0.5 * sr]
         self.bands = [signal.butter(4, [lo, hi], btype="band", fs=sr, output="sos") for lo, hi in zip(edges[:-1], edges[1:])]
         self.sos = sos if sos is not None else signal.butter(8, ALIAS_EDGE, output="sos")
-        self.factor, self.alpha = factor, 1.0 - np.exp(-1.0 / (ENVELOPE_ADAPT_S * sr))
+        self.alpha = 1.0 - np.exp(-1.0 / (ENVELOPE_ADAPT_S * sr))
         self.states = None
 
     def __call__(self, block):
@@ -149,7 +149,7 @@ def read_recording(path, *, top_hz, min_duration_s, envelope_from_hz):
     factor = max(1, int(info.samplerate // (2.5 * top_hz)))
     sos = signal.butter(8, ALIAS_EDGE / factor, output="sos") if factor > 1 else None
     state = signal.sosfilt_zi(sos) * 0.0 if sos is not None else None
-    envelope = Envelope(info.samplerate, from_hz=envelope_from_hz, factor=factor, sos=sos)
+    envelope = Envelope(info.samplerate, from_hz=envelope_from_hz, sos=sos)
     pieces, modulation, peak, clipped, previous, offset = [], [], 0.0, 0, np.nan, 0
     for block in sf.blocks(str(path), blocksize=BLOCK_FRAMES, dtype="float64", always_2d=True):
         mono = block.mean(axis=1)

@@ -87,24 +87,27 @@ def _stretch_ends(track, found):
 
 
 def tone_end(recording, track, last, *, path, voicing, hop_s, fit):
-    """When the whirr stops, by three methods, and the estimate with the uncertainty their spread gives.
+    """When the whirr stops, by four methods, and the estimate with the uncertainty their spread gives.
 
     ``heard_s`` is the whirr's last refined frame (:func:`end_of_tone`); in noise the fast end
     falls below the frames' SNR before the tone stops, so it is a lower bound. ``followed_s``
     follows the tone on along the coarse ``path`` (:func:`pipeline.analysis.pitch.continuation_end`;
     None where the path misses the tone), ``level_s`` finds where its band falls silent
     (:func:`pipeline.analysis.pitch.level_end`; None without the contrast to tell); both start
-    from the whirr's last frame at full level. The end is ``level_s`` where there is one (it
-    needs no model of the pitch), else ``followed_s``; its 1-sigma holds :func:`end_of_tone`'s, the chosen method's resolution and half the distance
-    between ``level_s`` and ``followed_s`` (or, where ``level_s`` was contradicted, between
-    ``followed_s`` and ``voiced_s``), in quadrature. ``voiced_s`` is the coarse path's last
-    tone frame on the ``fit``'s law (:func:`pipeline.analysis.pitch.voiced_end`, on ``voicing``:
-    its times, pitch and contrast; None without a fit): a stop claimed :data:`pipeline.analysis.pitch.VOICED_SLACK_S` or more before it is
-    contradicted (a room's fade that the band's level took for silence) and not used. Where no
-    method sees the stop, the tone fades into the noise somewhere between the last moment it is
-    heard (``heard_s``, or ``voiced_s`` if later) and ``latest_s``, the end of the file or, where
-    the ``fit`` tells t0, t0 + 2 sigma if that is earlier (the pitch f = A (t0 - t)^-n cannot
-    rise past t0): the end is the middle of that stretch, its 1-sigma half of it.
+    from the whirr's last frame at full level. ``voiced_s`` is the coarse path's last tone frame
+    on the ``fit``'s law (:func:`pipeline.analysis.pitch.voiced_end`, on ``voicing``: its times,
+    pitch and contrast; None without a fit): a stop claimed
+    :data:`pipeline.analysis.pitch.VOICED_SLACK_S` or more before it is contradicted (a room's
+    fade that the band's level took for silence) and not used.
+
+    The end is ``level_s`` where there is one (it needs no model of the pitch), else
+    ``followed_s``; its 1-sigma holds :func:`end_of_tone`'s, the chosen method's resolution and
+    half the distance between ``level_s`` and ``followed_s`` (or, where ``level_s`` was
+    contradicted, between ``followed_s`` and ``voiced_s``), in quadrature. Where no method sees
+    the stop, the tone fades into the noise somewhere between the last moment it is heard
+    (``heard_s``, or ``voiced_s`` if later) and ``latest_s``, the end of the file or, where the
+    ``fit`` tells t0, t0 + 2 sigma if that is earlier (the pitch f = A (t0 - t)^-n cannot rise
+    past t0): the end is the middle of that stretch, its 1-sigma half of it.
 
     Returns
     -------
