@@ -239,8 +239,10 @@ def cmd_listen(args):
     fit = summary["fit"]
     rise = (f"n = {fit['n']:.4g} +- {fit['n_err']:.2g}, t0 = {fit['t0']:.4g} +- {fit['t0_err']:.2g} s"
             if fit["n"] is not None else "no power-law fit")
-    print(f"listen: whirr {summary['track']['f_start_hz']:.4g} -> {summary['track']['f_end_hz']:.4g} Hz, "
-          f"ends at {summary['end_s']:.4g} s; {rise} -> {out / 'listen.json'}")
+    heard = "" if summary["settings"]["heard_in"] == "signal" else " (in its power's envelope: a rattle)"
+    room = "" if not fit.get("room") else f" (corrected by {1e3 * fit['room']['delay_s']:.2g} ms for the room)"
+    print(f"listen: whirr{heard} {summary['track']['f_start_hz']:.4g} -> {summary['track']['f_end_hz']:.4g} Hz, "
+          f"ends at {summary['end_s']:.4g} s; {rise}{room} -> {out / 'listen.json'}")
 
 
 def cmd_fit(args):

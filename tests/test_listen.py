@@ -201,6 +201,7 @@ def test_the_project_s_own_tone_is_heard_at_its_pitch(tmp_path):
     track = np.genfromtxt(tmp_path / "out" / "tracks.csv", delimiter=",", names=True)
     assert np.nanmedian(np.abs(track["f"] - 600.0 / (8.5 - track["t"])) / track["f_err"]) < 2.0
     assert json.loads((tmp_path / "out" / "listen.json").read_text())["fit"]["n"] == fit["n"]
+    assert "<td>heard in</td><td>the signal</td>" in (tmp_path / "out" / "listen.html").read_text()
 
 
 def _bad(tmp_path, capsys, path, *extra):

@@ -265,14 +265,21 @@ def listen_page(summary, *, audio_href, figures):
             _pm(fit["t0"], fit["t0_err"])), ("tone ends (s)", _pm(summary["end_s"], summary["end_err_s"])),
             ("frequency at the start of the whirr (Hz)", _fmt(track["f_start_hz"])),
             ("frequency at its end (Hz)", _fmt(track["f_end_hz"])), ("frames", _fmt(track["frames"])),
-            ("median 1-sigma of a frame (Hz)", _fmt(track["f_err_median_hz"]))]
+            ("median 1-sigma of a frame (Hz)", _fmt(track["f_err_median_hz"])),
+            ("heard in", "the signal" if summary["settings"]["heard_in"] == "signal" else
+             "its power's envelope (a rattle: no line at its rate in the signal)")]
+    room = fit.get("room")
+    if room is not None:
+        rows.append(("the room's delay of the track, by which t0 is corrected (ms)",
+                     _pm(1e3 * room["delay_s"], 1e3 * room["delay_err_s"])))
     table = "".join(f"<tr><td>{escape(k)}</td><td>{v}</td></tr>" for k, v in rows)
     name = escape(summary["audio"]["path"])
     return _page(f"euler-disk listen: {name}", f"<h1>The rising pitch of {name}</h1>",
                  f'<div class="audio"><audio controls preload="metadata" src="{escape(audio_href)}"></audio></div>'
                  f"<table><tr><th>measure</th><th>value</th></tr>{table}</table>"
                  "<p class=\"note\">f = A (t0 - t)^-n fitted to the whirr's fundamental; the uncertainties are the "
-                 f"fit's 1-sigma and the spread over fitted spans, in quadrature.</p>{_figures(figures)}")
+                 "larger of the fit's 1-sigma and a block bootstrap's, the spread over fitted spans and, for t0, half "
+                 f"the room's tail read after the stop, in quadrature.</p>{_figures(figures)}")
 
 
 def fit_page(summary, *, figure):
