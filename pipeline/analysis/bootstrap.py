@@ -101,8 +101,7 @@ def refit_power_law(t, y, w, *, ahead_s):
 
     Variable projection: for a given t0 the law is linear in log A and n, so each refit is a
     search over t0 alone, on the grid :data:`T0_GRID` x ``ahead_s`` past the last frame, then by
-    golden section between the best grid point's neighbours. All rows at once, where the refits
-    by ``curve_fit`` took 19 ms each.
+    golden section between the best grid point's neighbours, all rows at once.
 
     Parameters
     ----------

@@ -208,8 +208,8 @@ def with_room_delay(fit, recording, end, *, f_last):
     ``room`` is ``{tail_s, delay_s, delay_err_s}`` or None."""
     from ..analysis.pitch import tail_decay
 
-    tail = None
-    if fit["n"] is not None and end["methods"]["level_s"] is not None:
+    tail, methods = None, end["methods"]
+    if fit["n"] is not None and methods["level_s"] is not None and "level_s" not in methods["contradicted"]:
         tail = tail_decay(recording.x, recording.sr, stop_s=end["s"], f_last=f_last)
     if tail is None:
         return {**fit, "room": None}
@@ -218,12 +218,17 @@ def with_room_delay(fit, recording, end, *, f_last):
             "room": {"tail_s": tail, "delay_s": delay, "delay_err_s": delay}}
 
 
+def _coarse_hop(hop_s):
+    """The coarse frames' spacing, s, for refined frames ``hop_s`` apart."""
+    return max(2.0 * hop_s, 0.02)
+
+
 def _coarse(recording, *, fmin_hz, fmax_hz, hop_s, frame_s):
     """:func:`pipeline.analysis.pitch.coarse_pitch` of ``recording.x``: ``(t, f0, contrast)``."""
     from ..analysis.pitch import coarse_pitch
 
     return coarse_pitch(recording.x, recording.sr, fmin=fmin_hz, fmax=fmax_hz, frame_s=frame_s,
-                        hop_s=max(2.0 * hop_s, 0.02))
+                        hop_s=_coarse_hop(hop_s))
 
 
 def _hear(recording, *, fmin_hz, fmax_hz, hop_s, frame_s, coarse=None):
@@ -268,7 +273,7 @@ def _hear(recording, *, fmin_hz, fmax_hz, hop_s, frame_s, coarse=None):
     chirp = None
     if rising is None or not _determined(rising[2]):  # no frame hears it well: the whole whirr may (analysis.chirp)
         chirp = chirp_search(recording.x, recording.sr, fmin=fmin_hz, fmax=fmax_hz, frame_s=max(frame_s, CHIRP_FRAME_S),
-                             hop_s=max(2.0 * hop_s, 0.02))
+                             hop_s=_coarse_hop(hop_s))
         along = _chirp_whirr(recording, chirp, hop_s) if chirp["heard"] else None
         if along is not None and _better(along[2], None if rising is None else rising[2]):
             rising, path = along, chirp["path"]
